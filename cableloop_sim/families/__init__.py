@@ -1,0 +1,1 @@
+"""Mechanism families: one module per routing family, each adding only what differs."""

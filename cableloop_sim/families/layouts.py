@@ -1,0 +1,55 @@
+"""Pulley layouts shared by the spring-loaded and spool families: the rectangle of ch. 3/5 and
+the octahedron of ch. 4/5. A layout sets dof, the fixed pulleys a_i, b_i and the footprint."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import positive
+from ..geometry import Footprint, interleave, octahedron_pulleys, rectangle_pulleys
+
+
+class RectangleLayout:
+    """Planar: A1 = (x_b2, -y_b2), A2 = (-x_b2, -y_b2), B1 = (-x_b2, y_b2), B2 = (x_b2, y_b2)."""
+
+    dof = 2
+    layout_schema = {"geometry": {
+        "half_width": positive("x_b2, half width of the pulley rectangle A1A2B1B2, m"),
+        "half_height": positive("y_b2, half height of the pulley rectangle, m"),
+    }}
+
+    def _layout(self) -> None:
+        self.half_width = float(self.config["half_width"])
+        self.half_height = float(self.config["half_height"])
+        self.pulleys_a, self.pulleys_b = rectangle_pulleys(self.half_width, self.half_height)
+        self.anchors = interleave(self.pulleys_a, self.pulleys_b)  # a1 b1 a2 b2
+        self.footprint = Footprint(self.anchors)
+        self.size = min(self.half_width, self.half_height)  # r of the thesis for a square
+
+
+class OctahedronLayout:
+    """Spatial: a_i = -a e_i, b_i = +a e_i (regular octahedron of circumradius a, ch. 4)."""
+
+    dof = 3
+    layout_schema = {"geometry": {
+        "circumradius": positive("a, circumradius of the pulley octahedron, m"),
+    }}
+
+    def _layout(self) -> None:
+        self.circumradius = float(self.config["circumradius"])
+        self.pulleys_a, self.pulleys_b = octahedron_pulleys(self.circumradius)
+        self.anchors = interleave(self.pulleys_a, self.pulleys_b)
+        self.footprint = Footprint(self.anchors)
+        self.size = self.circumradius
+
+
+def loop_names(prefix: str, n: int) -> list[str]:
+    return [f"{prefix}{i + 1}" for i in range(n)]
+
+
+def cable_names(n: int) -> list[str]:
+    return [f"{side}{i + 1}" for i in range(n) for side in "ab"]
+
+
+def split(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Columns a1 b1 a2 b2 ... into (a, b) halves; the inverse of :func:`geometry.interleave`."""
+    return x[..., 0::2], x[..., 1::2]

@@ -1,0 +1,219 @@
+"""Spring-loaded cable-loop mechanisms (ch. 3 and 4), planar and spatial, in one model.
+
+Loop i has two cable pieces: a (P -> A_i -> ... ) and b (P -> B_i -> ...), one actuator (slider
+displacement l_m) and one spring (deformation delta). The pieces have constant length, so the
+span changes n_a = |PA_i| - |P_oA_i| and n_b = |PB_i| - |P_oB_i| are fixed linear combinations
+of l_m and delta, the *routing*:
+
+    n_a = alpha_a l_m + beta_a delta,     n_b = alpha_b l_m + beta_b delta.
+
+* symmetric compliance (Eqs. 3.24/3.25, 4.1/4.2): n_a = 2 delta - l_m, n_b = 2 delta + l_m;
+* non-symmetric compliance (Eqs. 3.2/3.3): n_a = -l_m, n_b = l_m + 2 delta.
+
+Everything else follows from the routing by virtual work: the slider holds
+f_m = -(alpha_a f_a + alpha_b f_b) (3.42: f_m = f_a - f_b), the spring carries
+f_s = beta_a f_a + beta_b f_b (3.32: f_s = 2 f_a + 2 f_b; 3.9: f_s = 2 f_b), and the end-effector
+balances S_a f_a + S_b f_b + f_ext = 0 (3.6/3.30/4.5 with the thesis's f_e = -f_ext).
+
+Sign convention: l_m is Eq. (3.27)/(6.2) for both the planar and the spatial mechanism; the
+thesis's spatial Eq. (4.3) has the opposite sign (and its f_m of 4.11 then does negative work).
+"""
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from .. import linalg
+from ..config import Field, nonnegative, positive
+from ..geometry import Spans
+from ..mechanism import Mechanism
+from .layouts import OctahedronLayout, RectangleLayout, cable_names, loop_names, split
+
+SPRING_SCHEMA = {
+    "springs": {
+        "preload": Field(float, "f_o, spring force at the reference pose P_o (the centre), N", lambda v: v >= 0, ">= 0"),
+        "stiffness": Field(float, "k, spring stiffness, N/m (0: constant-force spring; may be negative)"),
+    },
+    "masses": {
+        "carriage_mass": nonnegative("moving mass of a spring carriage and its pulleys, kg"),
+    },
+}
+
+
+def join(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Interleave per-loop a and b columns into cable order a1 b1 a2 b2 ..."""
+    return np.stack([a, b], axis=-1).reshape(a.shape[:-1] + (2 * a.shape[-1],))
+
+
+class SpringLoadedLoops(Mechanism):
+    """Spring-loaded cable loops on a pulley layout; subclasses fix the layout and the routing."""
+
+    routing: ClassVar[tuple[float, float, float, float]]  # (alpha_a, beta_a, alpha_b, beta_b)
+
+    def _setup(self) -> None:
+        self._layout()
+        n = self.dof
+        self.actuator_names = loop_names("slider", n)
+        self.spring_names = loop_names("spring", n)
+        self.cable_names = cable_names(n)
+        self.preload = float(self.config["preload"])
+        self.stiffness = float(self.config["stiffness"])
+        aa, ba, ab, bb = self.routing
+        self._R = np.array([[aa, ba], [ab, bb]])
+        self._Rinv = np.linalg.inv(self._R)
+        self.home = np.zeros(n)
+        home = Spans.from_points(self.anchors, self.home[None])
+        self._L0a, self._L0b = split(home.length)  # |P_oA_i|, |P_oB_i|
+
+    # -- geometry --------------------------------------------------------------------
+    def _spans(self, P: np.ndarray) -> tuple[Spans, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        sp = Spans.from_points(self.anchors, P)
+        Sa, Sb = sp.unit[:, 0::2, :], sp.unit[:, 1::2, :]  # (N, n, d): s_ai, s_bi
+        La, Lb = sp.length[:, 0::2], sp.length[:, 1::2]
+        return sp, Sa, Sb, La, Lb
+
+    def _from_spans(self, na: np.ndarray, nb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Invert the routing: (l_m, delta) from (n_a, n_b)."""
+        Ri = self._Rinv
+        return Ri[0, 0] * na + Ri[0, 1] * nb, Ri[1, 0] * na + Ri[1, 1] * nb
+
+    def _ik(self, P):
+        sp, _, _, La, Lb = self._spans(P)
+        lm, delta = self._from_spans(La - self._L0a, Lb - self._L0b)  # e.g. (3.26)/(3.27)
+        return lm, delta, sp.length
+
+    def _rates(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(J_l, J_delta), each (N, n, d): l_m_dot = J_l p_dot, delta_dot = J_delta p_dot (6.7/6.8),
+        from n_dot = -s . p_dot through the inverse routing (J_l = -(S_b - S_a)^T/2 when symmetric)."""
+        _, Sa, Sb, _, _ = self._spans(P)
+        return self._from_spans(-Sa, -Sb)
+
+    def _jacobian(self, P):
+        return self._rates(P)[0]
+
+    def _spring_jacobian(self, P):
+        return self._rates(P)[1]
+
+    def spring_force(self, delta: np.ndarray) -> np.ndarray:
+        """f_s = f_o + k delta (Eqs. 3.8, 3.31, 4.6)."""
+        return self.preload + self.stiffness * delta
+
+    # -- statics and dynamics --------------------------------------------------------
+    def _cable_forces(self, Sa: np.ndarray, Sb: np.ndarray, f_s: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(f_a, f_b) from S_a f_a + S_b f_b = -F and beta_a f_a + beta_b f_b = f_s.
+
+        Symmetric: M f_b = f_q with M = S_b - S_a, f_q = f_e - S_a f_s/2 (3.34-3.38, 4.8/4.9), then
+        f_a = f_s/2 - f_b (3.37). Non-symmetric: f_b = f_s/2 (3.10), S_a f_a = f_e - S_b f_b (3.11).
+        """
+        _, ba, _, bb = self.routing
+        Sa_m, Sb_m = Sa.transpose(0, 2, 1), Sb.transpose(0, 2, 1)  # columns s_ai, s_bi
+        fe = -F
+        if ba != 0:
+            M = Sb_m - (bb / ba) * Sa_m
+            fq = fe - np.einsum("ndi,ni->nd", Sa_m, f_s) / ba
+            fb, D = linalg.solve(M, fq)
+            fa = (f_s - bb * fb) / ba
+        else:
+            fb = f_s / bb
+            fa, D = linalg.solve(Sa_m, fe - np.einsum("ndi,ni->nd", Sb_m, fb))
+        bad = D == 0
+        if np.any(bad):
+            fa[bad] = np.nan  # rejected by the caller with a message
+        return fa, fb
+
+    def _actuator_force(self, fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
+        aa, _, ab, _ = self.routing
+        return -(aa * fa + ab * fb)
+
+    def _statics(self, P, F):
+        _, Sa, Sb, La, Lb = self._spans(P)
+        _, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
+        f_s = self.spring_force(delta)
+        fa, fb = self._cable_forces(Sa, Sb, f_s, F)
+        return join(fa, fb), self._actuator_force(fa, fb), f_s
+
+    def _accelerations(self, P: np.ndarray, V: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(l_m_ddot, delta_ddot): n_ddot = (|v|^2 - (s.v)^2)/L - s.a for every span (6.9/6.10)."""
+        sp = Spans.from_points(self.anchors, P)
+        sv = np.einsum("nkd,nd->nk", sp.unit, V)
+        sa = np.einsum("nkd,nd->nk", sp.unit, A)
+        ndd = (np.einsum("nd,nd->n", V, V)[:, None] - sv**2) / sp.length - sa
+        return self._from_spans(ndd[:, 0::2], ndd[:, 1::2])
+
+    def _dynamics(self, P, V, A, F):
+        """M_p p_ddot = S_a f_a + S_b f_b + f_ext (6.12) solved as in (6.13); the slider adds
+        M_m l_m_ddot (6.11/6.14) and a carriage of mass m_c adds m_c delta_ddot to its spring."""
+        _, Sa, Sb, La, Lb = self._spans(P)
+        _, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
+        lmdd, deltadd = self._accelerations(P, V, A)
+        f_s = self.spring_force(delta)
+        f_loop = f_s + self.carriage_mass * deltadd  # what the pieces must carry round the carriage
+        fa, fb = self._cable_forces(Sa, Sb, f_loop, F - self.end_effector_mass * A)
+        f_m = self._actuator_force(fa, fb) + self.actuator_mass * lmdd
+        return join(fa, fb), f_m, f_s
+
+    # -- force capabilities ----------------------------------------------------------
+    def _force_box(self, P, f_min, f_max):
+        """Set (5.2)/(5.13): f = sum_i [f_ai s_ai + f_bi s_bi] with f_bi = (f_si - beta_a f_ai)/beta_b,
+        both pieces in [f_min, f_max]; f_max None means f_s/2 - f_min (5.1) where the coupling
+        bounds the pieces, else the cable rating ``max_tension``."""
+        _, Sa, Sb, La, Lb = self._spans(P)
+        _, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
+        f_s = self.spring_force(delta)
+        _, ba, _, bb = self.routing
+        top = np.inf if f_max is None else f_max
+        c = np.einsum("nid,ni->nd", Sb, f_s / bb)
+        G = (Sa - (ba / bb) * Sb).transpose(0, 2, 1)
+        lo = np.full(f_s.shape, f_min)
+        hi = np.full(f_s.shape, top)
+        if ba > 0:  # f_b >= f_min and f_b <= f_max bound f_a through the coupling
+            hi = np.minimum(hi, (f_s - bb * f_min) / ba)
+            lo = np.maximum(lo, (f_s - bb * top) / ba)
+        else:  # f_b is fixed by the spring: outside its window the set is empty
+            fb = f_s / bb
+            out = (fb < f_min) | (fb > top)
+            if f_max is None:
+                hi = np.full(f_s.shape, float(self.config["max_tension"]))
+            hi = np.where(out, lo - 1.0, hi)
+        return c, G, lo, hi
+
+    def _in_workspace(self, P, corners, f_min):
+        """Tensions are affine in f_ext, so checking the box corners is exact (App. A)."""
+        n = P.shape[0]
+        ok = np.ones(n, dtype=bool)
+        for corner in corners:
+            t, _, f_s = self._statics(P, self._forces(corner, n))
+            ok &= np.all(t >= f_min, axis=1) & np.all(f_s >= 0, axis=1)
+        return ok
+
+
+SYMMETRIC = (-1.0, 2.0, 1.0, 2.0)  # Eqs. (3.24)/(3.25): 2 delta - l_m = n_a, 2 delta + l_m = n_b
+NON_SYMMETRIC = (-1.0, 0.0, 1.0, 2.0)  # Eqs. (3.2)/(3.3): -l_m = n_a, l_m + 2 delta = n_b
+
+
+class PlanarSymmetric(RectangleLayout, SpringLoadedLoops):
+    """Planar mechanism with symmetric compliance (Sec. 3.4, Fig. 3.4): delta = (n_a + n_b)/4
+    (3.26), l_m = (n_b - n_a)/2 (3.27), f_b = Delta_i/Delta (3.38), f_a = f_s/2 - f_b (3.37)."""
+
+    family = "planar_spring_loaded_symmetric"
+    routing = SYMMETRIC
+    schema = {**RectangleLayout.layout_schema, **SPRING_SCHEMA}
+
+
+class SpatialSymmetric(OctahedronLayout, SpringLoadedLoops):
+    """Spatial mechanism with symmetric compliance (ch. 4): delta = (o_a + o_b)/4 (4.4),
+    f_b = det(B_i)/det(M_b) (4.9), f_a = f_s/2 - f_b (4.12); l_m is minus Eq. (4.3)."""
+
+    family = "spatial_spring_loaded_symmetric"
+    routing = SYMMETRIC
+    schema = {**OctahedronLayout.layout_schema, **SPRING_SCHEMA}
+
+
+class PlanarNonSymmetric(RectangleLayout, SpringLoadedLoops):
+    """Planar mechanism with non-symmetric compliance (Sec. 3.3, Fig. 3.3): delta = (n_a + n_b)/2
+    (3.4), l_m = -n_a (3.5), f_b = (f_o + k delta)/2 (3.10), f_a = Theta_i/Theta (3.11)."""
+
+    family = "planar_spring_loaded_nonsymmetric"
+    routing = NON_SYMMETRIC
+    schema = {**RectangleLayout.layout_schema, **SPRING_SCHEMA}

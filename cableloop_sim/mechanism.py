@@ -1,0 +1,424 @@
+"""The mechanism model every family shares (contract section 2).
+
+Conventions, the same for every mechanism:
+
+* ``f_ext`` is the force the environment applies to the end-effector (a payload's weight is
+  ``(0, -m g)``). The cables balance it: ``sum_j f_j s_j + f_ext = 0``. Chapters 3 and 4 write
+  ``sum_j f_j s_j = f_e`` (Eq. 3.6, 4.5), i.e. their f_e is ``-f_ext``; ch. 2 (2.13) and ch. 7
+  (7.41) use the physical force, as here. With ``gravity: true`` the end-effector's weight is added.
+* Each actuator has a position q (slider displacement, or cable reeled in by a winch) and a
+  force f_m that does work ``f_m q_dot``; each spring a deformation delta and a force f_s, so that
+  virtual work reads ``f_m . q_dot - f_s . delta_dot + f_ext . p_dot = 0``.
+* Every method takes one pose (dof,) or a batch (N, dof) and answers with the same leading shape.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ._arrays import as_batch, broadcast_rows, finite_scalar, require_finite, unbatch
+from .config import COMMON_SCHEMA, MechanismConfig, Schema, merge_schema
+from .errors import InputError, NotApplicableError, SolverError, WorkspaceError
+from .geometry import Footprint
+from .zonotope import Zonotopes
+
+GRAVITY = 9.80665
+
+
+class _Result:
+    """Base of the result records: arrays by name, springs guarded for spring-less mechanisms."""
+
+    _mechanism: str
+
+    def _springs(self, value: np.ndarray | None, what: str) -> np.ndarray:
+        if value is None:
+            raise NotApplicableError(f"{self._mechanism} has no springs, so it has no {what}")
+        return value
+
+
+@dataclass(frozen=True)
+class Kinematics(_Result):
+    """Inverse kinematics: ``actuators`` q, ``springs`` delta, ``cable_lengths`` |PA_i|, |PB_i|..."""
+
+    actuators: np.ndarray
+    cable_lengths: np.ndarray
+    spring_deformations: np.ndarray | None
+    _mechanism: str
+
+    @property
+    def springs(self) -> np.ndarray:
+        return self._springs(self.spring_deformations, "spring deformations")
+
+
+@dataclass(frozen=True)
+class Forces(_Result):
+    """Statics or dynamics: tensions by cable, actuator forces, spring forces, feasibility."""
+
+    tensions: np.ndarray
+    actuator_forces: np.ndarray
+    _spring_forces: np.ndarray | None
+    feasible: np.ndarray
+    slack: np.ndarray  # per cable: tension below f_min
+    _mechanism: str
+
+    @property
+    def spring_forces(self) -> np.ndarray:
+        return self._springs(self._spring_forces, "spring forces")
+
+
+@dataclass(frozen=True)
+class Modes:
+    """Small oscillations: squared angular frequencies (ascending) and unit mode directions (columns)."""
+
+    omega2: np.ndarray
+    modes: np.ndarray
+
+    def __iter__(self):  # allows ``omega2, modes = mech.natural_frequencies(p)``
+        return iter((self.omega2, self.modes))
+
+
+class Mechanism:
+    """A cable mechanism loaded from its config. Families override the underscored hooks,
+    which work on validated batches (N, dof) and physical external forces (N, dof)."""
+
+    family: ClassVar[str] = ""
+    schema: ClassVar[Schema] = {}
+    dof: int
+    actuator_names: list[str]
+    cable_names: list[str]
+    spring_names: list[str] = []
+    footprint: Footprint
+
+    def __init__(self, config: MechanismConfig):
+        self.config = config
+        self.name = config.name
+        self._setup()
+        self.home = np.zeros(self.dof) if not hasattr(self, "home") else self.home
+        self.bounds = np.stack([self.footprint.lower, self.footprint.upper])
+
+    @classmethod
+    def full_schema(cls) -> dict[str, dict[str, Any]]:
+        return merge_schema(COMMON_SCHEMA, cls.schema)
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name!r} ({self.dof}-DOF, {len(self.actuator_names)} actuators, cables {' '.join(self.cable_names)})>"
+
+    # ----------------------------------------------------------------- family hooks
+    def _setup(self) -> None:
+        raise NotImplementedError
+
+    def _ik(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+        """(actuators (N, n_act), spring deformations (N, n_spring) or None, cable lengths (N, n_cable))."""
+        raise NotImplementedError
+
+    def _jacobian(self, P: np.ndarray) -> np.ndarray:
+        """dq/dp, (N, n_act, dof)."""
+        raise NotImplementedError
+
+    def _spring_jacobian(self, P: np.ndarray) -> np.ndarray:
+        """d delta/dp, (N, n_spring, dof)."""
+        raise NotApplicableError(f"{self.name} has no springs")
+
+    def _statics(self, P: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """(tensions, actuator forces, spring forces or None) for physical external forces F."""
+        raise NotImplementedError
+
+    def _dynamics(self, P: np.ndarray, V: np.ndarray, A: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        raise NotImplementedError
+
+    def _force_box(self, P: np.ndarray, f_min: float, f_max: float | None) -> tuple[np.ndarray, ...]:
+        """The cable force set as ``c + G lam``, ``lo <= lam <= hi``: (c, G, lo, hi)."""
+        raise NotImplementedError
+
+    def _mass_matrix(self, P: np.ndarray, include_inertia: bool) -> np.ndarray:
+        """Effective mass seen at the end-effector, m_p I + J^T M_m J + J_delta^T M_c J_delta."""
+        N = P.shape[0]
+        M = np.broadcast_to(self.end_effector_mass * np.eye(self.dof), (N, self.dof, self.dof)).copy()
+        if include_inertia:
+            J = self._jacobian(P)
+            M += self.actuator_mass * np.einsum("nai,naj->nij", J, J)
+            if self.spring_names and self.carriage_mass > 0:
+                Jd = self._spring_jacobian(P)
+                M += self.carriage_mass * np.einsum("nai,naj->nij", Jd, Jd)
+        return M
+
+    # ----------------------------------------------------------------- helpers
+    @property
+    def end_effector_mass(self) -> float:
+        return float(self.config["end_effector_mass"])
+
+    @property
+    def actuator_mass(self) -> float:
+        return float(self.config["actuator_mass"])
+
+    @property
+    def carriage_mass(self) -> float:
+        return float(self.config.get("carriage_mass", 0.0))
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        g = np.zeros(self.dof)
+        if self.config.get("gravity", False):
+            g[-1] = -GRAVITY
+        return g
+
+    def _poses(self, p: Any, name: str = "p") -> tuple[np.ndarray, bool]:
+        P, single = as_batch(p, self.dof, name)
+        self.footprint.check(P, self.name)
+        return P, single
+
+    def _forces(self, f_ext: Any, n: int) -> np.ndarray:
+        """Physical external force per pose, with the end-effector's weight if gravity is on."""
+        F = np.zeros((n, self.dof)) if f_ext is None else broadcast_rows(f_ext, n, self.dof, "f_ext")
+        return F + self.end_effector_mass * self.gravity_vector
+
+    def _package(self, out: tuple[np.ndarray, np.ndarray, np.ndarray | None], single: bool, f_min: float) -> Forces:
+        tensions, actuator_forces, spring_forces = out
+        require_finite(tensions, f"{self.name} cable tensions")
+        slack = tensions < f_min - 1e-9 * (1.0 + np.abs(tensions))
+        feasible = ~np.any(slack, axis=1)
+        if spring_forces is not None:
+            feasible &= np.all(spring_forces >= 0, axis=1)
+            spring_forces = unbatch(spring_forces, single)
+        return Forces(unbatch(tensions, single), unbatch(actuator_forces, single), spring_forces,
+                      unbatch(feasible, single), unbatch(slack, single), self.name)
+
+    # ----------------------------------------------------------------- public API
+    def inverse_kinematics(self, p: Any) -> Kinematics:
+        """Actuator positions, spring deformations and cable span lengths at pose(s) p."""
+        P, single = self._poses(p)
+        q, delta, lengths = self._ik(P)
+        return Kinematics(unbatch(q, single), unbatch(lengths, single),
+                          None if delta is None else unbatch(delta, single), self.name)
+
+    def forward_kinematics(self, q: Any) -> np.ndarray | list[np.ndarray]:
+        """Every pose inside the footprint whose inverse kinematics gives actuator positions q.
+
+        One q (n_act,) gives an array (k, dof) of assembly modes; a batch gives a list of them.
+        """
+        Q, single = as_batch(q, len(self.actuator_names), "q")
+        sols = self._fk(Q)
+        return sols[0] if single else sols
+
+    def _fk(self, Q: np.ndarray) -> list[np.ndarray]:
+        """Default FK: multi-start Gauss-Newton on ik(p) = q from a grid of seeds over the footprint."""
+        seeds = self._fk_seeds()
+        N, S = Q.shape[0], seeds.shape[0]
+        P = np.tile(seeds, (N, 1))
+        target = np.repeat(Q, S, axis=0)
+        scale = self.footprint.scale
+        for _ in range(80):
+            P = self._pull_inside(P)
+            step = _batched_lstsq(self._jacobian(P), self._ik(P)[0] - target)
+            size = np.linalg.norm(step, axis=1)
+            step *= np.minimum(1.0, 0.1 * scale / np.maximum(size, 1e-300))[:, None]  # trust region
+            P = P - step
+            if np.all(size < 1e-13 * scale):
+                break
+        P = self._pull_inside(P)
+        resid = np.linalg.norm(self._ik(P)[0] - target, axis=1)
+        ok = (resid < 1e-9 * (1.0 + np.abs(target).max(axis=1))) & self.footprint.contains(P)
+        return [_unique_rows(P[i * S:(i + 1) * S][ok[i * S:(i + 1) * S]], 1e-7 * scale) for i in range(N)]
+
+    def _fk_seeds(self) -> np.ndarray:
+        lo, hi = self.footprint.lower, self.footprint.upper
+        axes = [np.linspace(l + 0.05 * (h - l), h - 0.05 * (h - l), 7 if self.dof == 2 else 5) for l, h in zip(lo, hi)]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dof)
+        return grid[self.footprint.margin(grid) > 0]
+
+    def _pull_inside(self, P: np.ndarray) -> np.ndarray:
+        """Iterates that left the footprint are pulled half-way back to the home pose (keeps spans defined)."""
+        bad = self.footprint.margin(P) < 0
+        if np.any(bad):
+            P = P.copy()
+            P[bad] = self.home + 0.5 * (P[bad] - self.home)
+        return P
+
+    def jacobian(self, p: Any) -> np.ndarray:
+        """dq/dp at p, (n_act, dof) or (N, n_act, dof): q_dot = J p_dot."""
+        P, single = self._poses(p)
+        return unbatch(require_finite(self._jacobian(P), f"{self.name} Jacobian"), single)
+
+    def spring_jacobian(self, p: Any) -> np.ndarray:
+        """d delta/dp at p: delta_dot = J_delta p_dot (Eq. 6.7)."""
+        P, single = self._poses(p)
+        return unbatch(self._spring_jacobian(P), single)
+
+    def statics(self, p: Any, f_ext: Any = None, f_min: float = 0.0) -> Forces:
+        """Cable tensions, actuator and spring forces holding pose p against f_ext.
+
+        ``feasible`` is False where a tension falls below ``f_min`` (the cable would go slack) or a
+        spring would have to push; ``slack`` names the cables (by position in ``cable_names``).
+        """
+        P, single = self._poses(p)
+        f_min = finite_scalar(f_min, "f_min")
+        return self._package(self._statics(P, self._forces(f_ext, P.shape[0])), single, f_min)
+
+    def dynamics(self, p: Any, v: Any, a: Any, f_ext: Any = None, f_min: float = 0.0) -> Forces:
+        """Tensions and actuator forces along a trajectory (p, p_dot, p_ddot) (Eqs. 6.13-6.14)."""
+        P, single = self._poses(p)
+        V = broadcast_rows(v, P.shape[0], self.dof, "v")
+        A = broadcast_rows(a, P.shape[0], self.dof, "a")
+        f_min = finite_scalar(f_min, "f_min")
+        return self._package(self._dynamics(P, V, A, self._forces(f_ext, P.shape[0])), single, f_min)
+
+    def force_set(self, p: Any, f_min: float = 0.0, f_max: float | None = None) -> Zonotopes:
+        """The zonotopes of cable forces available at p (the thesis's sets A, B, C, D)."""
+        P, _ = self._poses(p)
+        f_min = finite_scalar(f_min, "f_min", minimum=0.0)
+        if f_max is not None:
+            f_max = finite_scalar(f_max, "f_max")
+            if f_max < f_min:
+                raise InputError(f"f_max ({f_max}) must be >= f_min ({f_min})")
+        return Zonotopes.from_box(*self._force_box(P, f_min, f_max))
+
+    def available_force_set(self, p: Any, f_min: float = 0.0, f_max: float | None = None) -> np.ndarray | list[np.ndarray]:
+        """Vertices of the set of forces the cables can exert on P (an external force f_ext is
+        sustainable iff -f_ext is in it). Planar vertices are in counter-clockwise order."""
+        _, single = as_batch(p, self.dof, "p")
+        verts = self.force_set(p, f_min, f_max).vertices()
+        return verts[0] if single else verts
+
+    def max_isotropic_force(self, p: Any, f_min: float = 0.0, f_max: float | None = None) -> np.ndarray | float:
+        """r_f: the largest force magnitude available in every direction at p (0 outside)."""
+        _, single = as_batch(p, self.dof, "p")
+        r = self.force_set(p, f_min, f_max).inradius()
+        return float(r[0]) if single else r
+
+    def in_workspace(self, p: Any, f_ext_box: Any = None, f_min: float = 0.0) -> np.ndarray | bool:
+        """Static workspace membership: every tension >= f_min for zero external force, or for
+        every corner of the box ``|f_ext_j| <= f_ext_box_j`` (tensions are affine in the force,
+        so the corners suffice, App. A). Poses outside the footprint are simply not in it."""
+        P, single = as_batch(p, self.dof, "p")
+        f_min = finite_scalar(f_min, "f_min", minimum=0.0)
+        corners = self._box_corners(f_ext_box)
+        inside = self.footprint.contains(P)
+        out = np.zeros(P.shape[0], dtype=bool)
+        if np.any(inside):
+            out[inside] = self._in_workspace(P[inside], corners, f_min)
+        return bool(out[0]) if single else out
+
+    def _box_corners(self, f_ext_box: Any) -> np.ndarray:
+        if f_ext_box is None:
+            return np.zeros((1, self.dof))
+        box = np.asarray(f_ext_box, dtype=float)
+        if box.ndim == 0:
+            box = np.full(self.dof, float(box))
+        if box.shape == (2, self.dof):
+            lo, hi = box
+        elif box.shape == (self.dof,):
+            lo, hi = -np.abs(box), np.abs(box)
+        else:
+            raise InputError(f"f_ext_box must be a scalar, ({self.dof},) half-widths or (2, {self.dof}) corners, got shape {box.shape}")
+        if not np.all(np.isfinite(box)):
+            raise InputError("f_ext_box is not finite")
+        grid = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), axis=-1).reshape(-1, self.dof)
+        return grid
+
+    def _in_workspace(self, P: np.ndarray, corners: np.ndarray, f_min: float) -> np.ndarray:
+        """Default: -f_ext (plus weight) inside the cable force set at every corner."""
+        Z = self.force_set(P, f_min, self._workspace_f_max())
+        F = corners[None, :, :] + self.end_effector_mass * self.gravity_vector
+        return np.all(Z.contains(-np.broadcast_to(F, (P.shape[0],) + corners.shape)), axis=1)
+
+    def _workspace_f_max(self) -> float | None:
+        return None
+
+    def natural_frequencies(self, p: Any, include_inertia: bool = True) -> Modes:
+        """Squared angular frequencies and mode directions of small oscillations about p, with the
+        actuators in force mode and constant-force springs, i.e. the cable tensions frozen at their
+        static values (Sec. 6.5; Eq. 6.58 at the centre). The stiffness is -dQ/dp of the
+        generalised force Q(p) = J(p)^T f_m - J_delta(p)^T f_s; ``include_inertia`` adds the actuator
+        and carriage masses to m_p through the Jacobians."""
+        P, single = self._poses(p)
+        st = self._statics(P, self._forces(None, P.shape[0]))
+        f_m, f_s = st[1], st[2]
+        h = 1e-6 * self.footprint.scale
+        K = np.empty((P.shape[0], self.dof, self.dof))
+        for j in range(self.dof):
+            dp = np.zeros(self.dof)
+            dp[j] = h
+            K[:, :, j] = -(self._generalised_force(P + dp, f_m, f_s) - self._generalised_force(P - dp, f_m, f_s)) / (2 * h)
+        K = 0.5 * (K + K.transpose(0, 2, 1))
+        M = self._mass_matrix(P, include_inertia)
+        L = np.linalg.cholesky(M)
+        Linv = np.linalg.inv(L)
+        w2, y = np.linalg.eigh(Linv @ K @ Linv.transpose(0, 2, 1))
+        modes = Linv.transpose(0, 2, 1) @ y
+        modes /= np.linalg.norm(modes, axis=1, keepdims=True)
+        return Modes(unbatch(w2, single), unbatch(modes, single))
+
+    def _generalised_force(self, P: np.ndarray, f_m: np.ndarray, f_s: np.ndarray | None) -> np.ndarray:
+        Q = np.einsum("nai,na->ni", self._jacobian(P), f_m)
+        if f_s is not None:
+            Q -= np.einsum("nai,na->ni", self._spring_jacobian(P), f_s)
+        return Q
+
+    def max_trajectory_frequency(self, direction: Any, amplitude: float, center: Any = None,
+                                 f_min: float = 0.0, samples: int = 720) -> float:
+        """omega_max before a cable goes slack on p(t) = center + amplitude sin(omega t) direction
+        (ch. 6), in the periodic steady state, found numerically: a geometric sweep brackets the
+        first slack frequency, bisection refines it. ``inf`` if no frequency slackens a cable."""
+        d, _ = as_batch(direction, self.dof, "direction")
+        d = d[0]
+        norm = np.linalg.norm(d)
+        if norm == 0:
+            raise InputError("direction must be non-zero")
+        d = d / norm
+        amplitude = finite_scalar(amplitude, "amplitude", minimum=0.0)
+        c = self.home if center is None else as_batch(center, self.dof, "center")[0][0]
+        f_min = finite_scalar(f_min, "f_min")
+        theta = np.linspace(0.0, 2 * np.pi, samples + 1)[:-1]
+        s, co = np.sin(theta), np.cos(theta)
+        P = c + amplitude * s[:, None] * d
+        self.footprint.check(P, self.name)
+
+        def margin(omega: np.ndarray) -> np.ndarray:
+            om = np.asarray(omega, dtype=float).reshape(-1)
+            Pk = np.tile(P, (om.size, 1))
+            V = (amplitude * om[:, None] * co[None, :]).reshape(-1, 1) * d
+            A = (-amplitude * om[:, None] ** 2 * s[None, :]).reshape(-1, 1) * d
+            t = self._dynamics(Pk, V, A, self._forces(None, Pk.shape[0]))[0]
+            return (t.min(axis=1) - f_min).reshape(om.size, samples).min(axis=1)
+
+        if margin(np.array([0.0]))[0] < 0:
+            return 0.0
+        w2 = self.natural_frequencies(c).omega2
+        ref = float(np.sqrt(max(np.max(w2), 1e-12))) if np.isfinite(np.max(w2)) else 1.0
+        grid = ref * np.logspace(-3, 3, 121)
+        m = margin(grid)
+        bad = np.nonzero(m < 0)[0]
+        if bad.size == 0:
+            return float("inf")
+        hi = grid[bad[0]]
+        lo = grid[bad[0] - 1] if bad[0] > 0 else 0.0
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if margin(np.array([mid]))[0] < 0:
+                hi = mid
+            else:
+                lo = mid
+            if hi - lo <= 1e-12 * hi:
+                break
+        return float(0.5 * (lo + hi))
+
+
+def _unique_rows(X: np.ndarray, tol: float) -> np.ndarray:
+    out: list[np.ndarray] = []
+    for x in X:
+        if all(np.linalg.norm(x - u) > tol for u in out):
+            out.append(x)
+    return np.array(out).reshape(-1, X.shape[1])
+
+
+def _batched_lstsq(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Least-squares steps J dx = r for a batch (square J: a solve; tall J: normal equations)."""
+    JtJ = J.transpose(0, 2, 1) @ J
+    Jtr = np.einsum("nai,na->ni", J, r)
+    reg = 1e-12 * np.trace(JtJ, axis1=1, axis2=2)[:, None, None] * np.eye(J.shape[2])[None]
+    try:
+        return np.linalg.solve(JtJ + reg, Jtr[..., None])[..., 0]
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"forward kinematics: singular Jacobian ({exc})") from exc

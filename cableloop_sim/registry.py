@@ -1,0 +1,50 @@
+"""``load_mechanism``: config file -> validated config -> the family's model class."""
+from __future__ import annotations
+
+import importlib
+import os
+from typing import Any
+
+from .config import apply_overrides, available_mechanisms, read_yaml, resolve_path, validate
+from .errors import ConfigError
+from .mechanism import Mechanism
+
+#: family name (the ``family:`` key of a config) -> "module:Class", imported on first use.
+FAMILIES: dict[str, str] = {
+    "planar_spring_loaded_symmetric": "cableloop_sim.families.spring_loaded:PlanarSymmetric",
+    "spatial_spring_loaded_symmetric": "cableloop_sim.families.spring_loaded:SpatialSymmetric",
+    "planar_spring_loaded_nonsymmetric": "cableloop_sim.families.spring_loaded:PlanarNonSymmetric",
+    "planar_spool": "cableloop_sim.families.spool:PlanarSpool",
+    "spatial_spool": "cableloop_sim.families.spool:SpatialSpool",
+    "planar_three_loop": "cableloop_sim.families.three_loop:ThreeLoopSlider",
+    "planar_decoupled": "cableloop_sim.families.decoupled:DecoupledSlider",
+}
+
+__all__ = ["FAMILIES", "available_mechanisms", "family_class", "load_mechanism"]
+
+
+def family_class(family: str, source: str = "") -> type[Mechanism]:
+    if family not in FAMILIES:
+        raise ConfigError(f"{source}: unknown family {family!r} (known: {', '.join(FAMILIES)})")
+    module, cls = FAMILIES[family].split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def load_mechanism(name_or_path: str | os.PathLike[str], **overrides: Any) -> Mechanism:
+    """Load a shipped mechanism by name (``"planar_symmetric"``) or a YAML file by path.
+
+    Flat ``overrides`` (``preload=20.0``, ``half_side=0.3``, ...) replace config values before
+    validation; a name that does not apply to the mechanism is a :class:`ConfigError`.
+    """
+    path = resolve_path(name_or_path)
+    data = read_yaml(path)
+    family = data.get("family")
+    if not isinstance(family, str):
+        raise ConfigError(f"{path}: missing key 'family' (one of {', '.join(FAMILIES)})")
+    cls = family_class(family, str(path))
+    schema = cls.full_schema()
+    if overrides:
+        data = apply_overrides(data, schema, overrides, str(path))
+    config = validate(data, schema, str(path))
+    config.overrides = dict(overrides)
+    return cls(config)

@@ -1,0 +1,27 @@
+# Planar spring-loaded cable-loop-driven mechanism with non-symmetric compliance (thesis Sec. 3.3,
+# Fig. 3.3): the spring sits on the b side of each loop only.
+mechanism: planar_nonsymmetric
+family: planar_spring_loaded_nonsymmetric
+description: Planar 2-DOF spring-loaded cable-loop mechanism, non-symmetric compliance (ch. 3.3)
+geometry:
+  half_width: 0.25
+  half_height: 0.25
+springs:
+  preload: 40.0           # f_o, N
+  stiffness: 0.0          # k, N/m
+masses:
+  end_effector_mass: 0.5
+  actuator_mass: 0.05
+  carriage_mass: 0.005
+cables:
+  min_tension: 1.0
+  max_tension: 100.0
+  cable_stiffness: 2.0e4
+  cable_damping: 50.0
+actuators:
+  max_actuator_force: 60.0
+  servo_kp: 2000.0
+  servo_kv: 40.0
+simulation:
+  gravity: false
+  timestep: 0.001

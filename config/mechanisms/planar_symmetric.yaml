@@ -1,0 +1,28 @@
+# Planar spring-loaded cable-loop-driven mechanism with symmetric compliance (thesis Sec. 3.4,
+# Fig. 3.4): two loops along the diagonals A_iB_i of a 0.5 m square, each with one slider and
+# one preloaded spring coupling its two sides. The project's default mechanism.
+mechanism: planar_symmetric
+family: planar_spring_loaded_symmetric
+description: Planar 2-DOF spring-loaded cable-loop mechanism, symmetric compliance (ch. 3.4)
+geometry:
+  half_width: 0.25        # x_b2, m
+  half_height: 0.25       # y_b2, m
+springs:
+  preload: 40.0           # f_o at P_o (centre), N
+  stiffness: 40.0         # k, N/m (kr/f_o = 0.25, well under the corner limit sqrt(2), Eq. 3.46)
+masses:
+  end_effector_mass: 0.5  # m_p, kg
+  actuator_mass: 0.05     # m_m, slider, kg
+  carriage_mass: 0.005    # spring carriage D_i with pulleys C_i, J_i, kg
+cables:
+  min_tension: 1.0        # f_min: below this a cable counts as slack, N
+  max_tension: 100.0      # cable rating, N
+  cable_stiffness: 2.0e4  # EA, N (1 mm Dyneema-like line)
+  cable_damping: 50.0     # axial damping per unit strain rate, N s
+actuators:
+  max_actuator_force: 40.0  # N (|f_m| <= f_s/2 in the workspace, Eq. 3.43)
+  servo_kp: 2000.0          # N/m
+  servo_kv: 40.0            # N s/m
+simulation:
+  gravity: false          # the thesis's mechanisms work in a horizontal plane
+  timestep: 0.001         # s

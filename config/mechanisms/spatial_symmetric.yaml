@@ -1,0 +1,26 @@
+# Spatial spring-loaded cable-loop-driven 3-DOF translational mechanism (thesis ch. 4, Fig. 4.2):
+# three loops along the axes of a regular octahedron of circumradius 0.3 m.
+mechanism: spatial_symmetric
+family: spatial_spring_loaded_symmetric
+description: Spatial 3-DOF spring-loaded cable-loop mechanism, symmetric compliance (ch. 4)
+geometry:
+  circumradius: 0.3       # a, m
+springs:
+  preload: 40.0           # f_o, N
+  stiffness: 0.0          # k, N/m (q_s = k/f_o; negative enlarges the workspace, Fig. 4.8)
+masses:
+  end_effector_mass: 0.5
+  actuator_mass: 0.05
+  carriage_mass: 0.005
+cables:
+  min_tension: 1.0
+  max_tension: 100.0
+  cable_stiffness: 2.0e4
+  cable_damping: 50.0
+actuators:
+  max_actuator_force: 40.0
+  servo_kp: 2000.0
+  servo_kv: 40.0
+simulation:
+  gravity: false
+  timestep: 0.001
