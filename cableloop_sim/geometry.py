@@ -88,6 +88,7 @@ class Footprint:
         self.offsets = hull.equations[:, -1]
         self.scale = float(np.max(np.ptp(vertices, axis=0)))
         self.tol = tol * self.scale
+        self.pulley_tol = 1e-12 * self.scale  # span unit vectors stay defined down to here
         self.lower = vertices.min(axis=0)
         self.upper = vertices.max(axis=0)
 
@@ -97,7 +98,7 @@ class Footprint:
 
     def contains(self, p: np.ndarray) -> np.ndarray:
         inside = self.margin(p) >= -self.tol
-        near = np.linalg.norm(p[:, None, :] - self.pulleys[None], axis=2).min(axis=1) <= self.tol
+        near = np.linalg.norm(p[:, None, :] - self.pulleys[None], axis=2).min(axis=1) <= self.pulley_tol
         return inside & ~near
 
     def check(self, p: np.ndarray, mechanism: str) -> None:

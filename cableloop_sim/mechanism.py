@@ -381,7 +381,8 @@ class Mechanism:
             V = (amplitude * om[:, None] * co[None, :]).reshape(-1, 1) * d
             A = (-amplitude * om[:, None] ** 2 * s[None, :]).reshape(-1, 1) * d
             t = self._dynamics(Pk, V, A, self._forces(None, Pk.shape[0]))[0]
-            return (t.min(axis=1) - f_min).reshape(om.size, samples).min(axis=1)
+            slack_tol = 1e-9 * (1.0 + np.abs(t).max())  # a cable exactly at f_min is not slack
+            return (t.min(axis=1) - f_min + slack_tol).reshape(om.size, samples).min(axis=1)
 
         if margin(np.array([0.0]))[0] < 0:
             return 0.0

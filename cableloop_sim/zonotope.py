@@ -99,7 +99,7 @@ class Zonotopes:
     def vertices(self) -> list[np.ndarray]:
         """Vertices of each zonotope: counter-clockwise (planar) or unordered (spatial)."""
         if self.dim == 2:
-            return list(self._vertices_2d())
+            return [_drop_collinear(v) for v in self._vertices_2d()]
         return self._vertices_3d()
 
     def _vertices_2d(self) -> np.ndarray:
@@ -132,6 +132,16 @@ class Zonotopes:
             pts = self.center[row] + patterns[keep] @ G[row].T
             out.append(np.unique(np.round(pts, 12), axis=0))
         return out
+
+
+def _drop_collinear(v: np.ndarray) -> np.ndarray:
+    """Remove repeated and collinear points of a closed polygon (parallel generators make them)."""
+    scale = np.abs(v).max() + 1e-300
+    prev, nxt = np.roll(v, 1, axis=0), np.roll(v, -1, axis=0)
+    a, b = v - prev, nxt - v
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    keep = np.abs(cross) > 1e-12 * scale**2
+    return v[keep] if keep.any() else v[:1]
 
 
 def _flat_normals(G: np.ndarray) -> np.ndarray:

@@ -1,0 +1,23 @@
+# Conventional planar cable-spool mechanism of ch. 5 (Fig. 5.1a): four winches on the same
+# pulleys A1 A2 B1 B2 as planar_symmetric, for comparing force capabilities (Sec. 5.2).
+mechanism: planar_four_spool
+family: planar_spool
+description: Planar 2-DOF mechanism with 4 cable spools (ch. 5 comparison)
+geometry:
+  half_width: 0.25
+  half_height: 0.25
+masses:
+  end_effector_mass: 0.5
+  actuator_mass: 0.05     # winch inertia reflected to the cable, kg
+cables:
+  min_tension: 1.0
+  max_tension: 20.0       # = f_o/2 of planar_symmetric, so the sets match at the centre (Sec. 5.2)
+  cable_stiffness: 2.0e4
+  cable_damping: 50.0
+actuators:
+  max_actuator_force: 40.0
+  servo_kp: 2000.0
+  servo_kv: 40.0
+simulation:
+  gravity: false
+  timestep: 0.001

@@ -1,0 +1,22 @@
+# Conventional spatial cable-spool mechanism of ch. 5 (Fig. 5.3): six winches on the octahedron
+# vertices of spatial_symmetric.
+mechanism: spatial_six_spool
+family: spatial_spool
+description: Spatial 3-DOF mechanism with 6 cable spools (ch. 5 comparison)
+geometry:
+  circumradius: 0.3
+masses:
+  end_effector_mass: 0.5
+  actuator_mass: 0.05
+cables:
+  min_tension: 1.0
+  max_tension: 20.0
+  cable_stiffness: 2.0e4
+  cable_damping: 50.0
+actuators:
+  max_actuator_force: 40.0
+  servo_kp: 2000.0
+  servo_kv: 40.0
+simulation:
+  gravity: false
+  timestep: 0.001
