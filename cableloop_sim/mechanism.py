@@ -128,7 +128,7 @@ class Mechanism:
     def _dynamics(self, P: np.ndarray, V: np.ndarray, A: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         raise NotImplementedError
 
-    def _force_box(self, P: np.ndarray, f_min: float, f_max: float | None) -> tuple[np.ndarray, ...]:
+    def _force_box(self, P: np.ndarray, f_min: float, f_max: float | None, **options: Any) -> tuple[np.ndarray, ...]:
         """The cable force set as ``c + G lam``, ``lo <= lam <= hi``: (c, G, lo, hi)."""
         raise NotImplementedError
 
@@ -174,11 +174,16 @@ class Mechanism:
         F = np.zeros((n, self.dof)) if f_ext is None else broadcast_rows(f_ext, n, self.dof, "f_ext")
         return F + self.end_effector_mass * self.gravity_vector
 
-    def _package(self, out: tuple[np.ndarray, np.ndarray, np.ndarray | None], single: bool, f_min: float) -> Forces:
-        tensions, actuator_forces, spring_forces = out
+    def _package(self, out: tuple, single: bool, f_min: float) -> Forces:
+        """Results of ``_statics``/``_dynamics``: (tensions, actuator forces, spring forces or None
+        [, feasible]) -- the optional mask lets redundant families report that no admissible
+        tension distribution exists even where the fallback tensions look fine."""
+        tensions, actuator_forces, spring_forces = out[:3]
         require_finite(tensions, f"{self.name} cable tensions")
         slack = tensions < f_min - 1e-9 * (1.0 + np.abs(tensions))
         feasible = ~np.any(slack, axis=1)
+        if len(out) > 3:
+            feasible &= out[3]
         if spring_forces is not None:
             feasible &= np.all(spring_forces >= 0, axis=1)
             spring_forces = unbatch(spring_forces, single)
@@ -220,7 +225,7 @@ class Mechanism:
         P = self._pull_inside(P)
         resid = np.linalg.norm(self._ik(P)[0] - target, axis=1)
         ok = (resid < 1e-9 * (1.0 + np.abs(target).max(axis=1))) & self.footprint.contains(P)
-        return [_unique_rows(P[i * S:(i + 1) * S][ok[i * S:(i + 1) * S]], 1e-7 * scale) for i in range(N)]
+        return [unique_rows(P[i * S:(i + 1) * S][ok[i * S:(i + 1) * S]], 1e-7 * scale) for i in range(N)]
 
     def _fk_seeds(self) -> np.ndarray:
         lo, hi = self.footprint.lower, self.footprint.upper
@@ -264,27 +269,30 @@ class Mechanism:
         f_min = finite_scalar(f_min, "f_min")
         return self._package(self._dynamics(P, V, A, self._forces(f_ext, P.shape[0])), single, f_min)
 
-    def force_set(self, p: Any, f_min: float = 0.0, f_max: float | None = None) -> Zonotopes:
-        """The zonotopes of cable forces available at p (the thesis's sets A, B, C, D)."""
+    def force_set(self, p: Any, f_min: float = 0.0, f_max: float | None = None, **options: Any) -> Zonotopes:
+        """The zonotopes of cable forces available at p (the thesis's sets A, B, C, D);
+        ``options`` are family-specific (e.g. ``actuator_bounds`` of the three-loop mechanism)."""
         P, _ = self._poses(p)
         f_min = finite_scalar(f_min, "f_min", minimum=0.0)
         if f_max is not None:
             f_max = finite_scalar(f_max, "f_max")
             if f_max < f_min:
                 raise InputError(f"f_max ({f_max}) must be >= f_min ({f_min})")
-        return Zonotopes.from_box(*self._force_box(P, f_min, f_max))
+        return Zonotopes.from_box(*self._force_box(P, f_min, f_max, **options))
 
-    def available_force_set(self, p: Any, f_min: float = 0.0, f_max: float | None = None) -> np.ndarray | list[np.ndarray]:
+    def available_force_set(self, p: Any, f_min: float = 0.0, f_max: float | None = None,
+                            **options: Any) -> np.ndarray | list[np.ndarray]:
         """Vertices of the set of forces the cables can exert on P (an external force f_ext is
         sustainable iff -f_ext is in it). Planar vertices are in counter-clockwise order."""
         _, single = as_batch(p, self.dof, "p")
-        verts = self.force_set(p, f_min, f_max).vertices()
+        verts = self.force_set(p, f_min, f_max, **options).vertices()
         return verts[0] if single else verts
 
-    def max_isotropic_force(self, p: Any, f_min: float = 0.0, f_max: float | None = None) -> np.ndarray | float:
+    def max_isotropic_force(self, p: Any, f_min: float = 0.0, f_max: float | None = None,
+                            **options: Any) -> np.ndarray | float:
         """r_f: the largest force magnitude available in every direction at p (0 outside)."""
         _, single = as_batch(p, self.dof, "p")
-        r = self.force_set(p, f_min, f_max).inradius()
+        r = self.force_set(p, f_min, f_max, **options).inradius()
         return float(r[0]) if single else r
 
     def in_workspace(self, p: Any, f_ext_box: Any = None, f_min: float = 0.0) -> np.ndarray | bool:
@@ -356,6 +364,19 @@ class Mechanism:
             Q -= np.einsum("nai,na->ni", self._spring_jacobian(P), f_s)
         return Q
 
+    def span_points(self, p: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The free cable spans at one pose, for drawing: (starts, ends, cable index of each span).
+
+        Default: every span runs from P to a fixed pulley in ``self.anchors``, span j belonging to
+        cable ``self.span_cables[j]`` (one span per cable unless a family says otherwise)."""
+        P, _ = self._poses(p)
+        ends = self._span_anchors(P[0])
+        cables = np.asarray(getattr(self, "span_cables", np.arange(len(ends))), dtype=int)
+        return np.broadcast_to(P[0], ends.shape).copy(), ends, cables
+
+    def _span_anchors(self, p: np.ndarray) -> np.ndarray:
+        return np.asarray(self.anchors, dtype=float)
+
     def max_trajectory_frequency(self, direction: Any, amplitude: float, center: Any = None,
                                  f_min: float = 0.0, samples: int = 720) -> float:
         """omega_max before a cable goes slack on p(t) = center + amplitude sin(omega t) direction
@@ -406,7 +427,8 @@ class Mechanism:
         return float(0.5 * (lo + hi))
 
 
-def _unique_rows(X: np.ndarray, tol: float) -> np.ndarray:
+def unique_rows(X: np.ndarray, tol: float) -> np.ndarray:
+    """The rows of X that are further than ``tol`` from every earlier kept row (FK dedupe)."""
     out: list[np.ndarray] = []
     for x in X:
         if all(np.linalg.norm(x - u) > tol for u in out):

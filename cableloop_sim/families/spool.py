@@ -36,21 +36,22 @@ class CableSpool(Mechanism):
     def _jacobian(self, P):
         return Spans.from_points(self.anchors, P).unit  # (N, m, d): row j is s_j^T
 
-    def _distribute(self, P: np.ndarray, F: np.ndarray) -> np.ndarray:
+    def _distribute(self, P: np.ndarray, F: np.ndarray):
         """Minimum-norm tensions with S t = -F inside the cable window (else unbounded, infeasible)."""
         S = Spans.from_points(self.anchors, P).unit.transpose(0, 2, 1)
-        return distribute(S, -F, self.min_tension, self.max_tension).tensions
+        return distribute(S, -F, self.min_tension, self.max_tension)
 
     def _statics(self, P, F):
-        t = self._distribute(P, F)
-        return t, t.copy(), None
+        d = self._distribute(P, F)
+        return d.tensions, d.tensions.copy(), None, d.feasible
 
     def _dynamics(self, P, V, A, F):
-        t = self._distribute(P, F - self.end_effector_mass * A)
+        d = self._distribute(P, F - self.end_effector_mass * A)
+        t = d.tensions
         sp = Spans.from_points(self.anchors, P)
         sv = np.einsum("nkd,nd->nk", sp.unit, V)
         Ldd = (np.einsum("nd,nd->n", V, V)[:, None] - sv**2) / sp.length - np.einsum("nkd,nd->nk", sp.unit, A)
-        return t, t - self.actuator_mass * Ldd, None  # winch: m_m q_ddot = f_m - t, q_ddot = -L_ddot
+        return t, t - self.actuator_mass * Ldd, None, d.feasible  # winch: m_m q_ddot = f_m - t, q_ddot = -L_ddot
 
     def _force_box(self, P, f_min, f_max):
         S = Spans.from_points(self.anchors, P).unit.transpose(0, 2, 1)

@@ -1,0 +1,202 @@
+"""The ``cableloop`` command line (contract section 4).
+
+    cableloop run [--mechanism NAME|PATH] [--params FILE] [--goals circle|square|FILE.csv|none]
+                  [--duration S] [--bag DIR | --no-bag] [--real-time | --fast]
+    cableloop teleop [--mechanism ...] [--attach]     keyboard -> /cableloop/goal_twist
+    cableloop goal X Y [Z]                            one goal to a running suite
+    cableloop replay BAG ... | bag info BAG | bag export BAG --csv DIR
+    cableloop sim export-xml --mechanism NAME
+    cableloop analyze ... | report | design ...
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from cableloop_sim import DEFAULT_MECHANISM, CableloopError, available_mechanisms
+
+
+def _parse_value(text: str) -> Any:
+    import yaml
+    return yaml.safe_load(text)
+
+
+def _overrides(items: Sequence[str]) -> dict[str, Any]:
+    out = {}
+    for item in items or ():
+        if "=" not in item:
+            raise CableloopError(f"--set expects NAME=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        out[k.strip()] = _parse_value(v)
+    return out
+
+
+def _domain(args: argparse.Namespace) -> int:
+    if getattr(args, "domain_id", None) is not None:
+        return int(args.domain_id)
+    return int(os.environ.get("ROS_DOMAIN_ID", "0"))
+
+
+def add_suite_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mechanism", default=DEFAULT_MECHANISM,
+                   help=f"mechanism name ({', '.join(available_mechanisms())}) or YAML path")
+    p.add_argument("--params", help="ROS parameter file (default config/params/suite.yaml)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="mechanism override, e.g. --set preload=30 (repeatable)")
+    p.add_argument("--domain-id", type=int, help="ROS domain id (default $ROS_DOMAIN_ID or 0)")
+    p.add_argument("--bag", default="bags", help="directory for the recorded bag (default bags/)")
+    p.add_argument("--no-bag", action="store_true", help="do not record")
+
+
+def default_params_file() -> str | None:
+    from cableloop_sim.config import CONFIG_DIR
+    path = CONFIG_DIR / "params" / "suite.yaml"
+    return str(path) if path.is_file() else None
+
+
+# ----------------------------------------------------------------------------- run
+def cmd_run(args: argparse.Namespace) -> int:
+    from . import goals as goal_sources
+    from .feeder import GoalFeeder
+    from .probe import Probe
+    from .suite import Suite, SuiteConfig, install_signal_handlers
+    from .summary import RunData, summarise, write_figure
+
+    mode = "lockstep" if args.fast else "realtime"
+    nodes = ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
+    params = args.params or default_params_file()
+    suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=_overrides(args.set),
+                              params_file=params, mode=mode, domain_id=_domain(args), bag_dir=args.bag,
+                              metadata={"goal_source": args.goals, "command": " ".join(sys.argv)}))
+    mech = suite.mech
+    suite.start()
+    try:
+        kin = suite["kinematics"]
+        speed = 0.6 * kin.limits.max_velocity
+        schedule = goal_sources.schedule(mech, args.goals, speed)
+        feeder = GoalFeeder(schedule, timer=(mode != "lockstep"), context=suite.context)
+        probe = Probe(context=suite.context)
+        suite.add_node(feeder)
+        suite.add_node(probe)
+        duration = args.duration if args.duration is not None else (feeder.end_ns * 1e-9 + 2.0 if schedule else 10.0)
+        print(f"cableloop run: {mech.name}, goals {args.goals}, {duration:.1f} s of simulation, mode {mode}, "
+              f"domain {suite.domain_id}" + ("" if args.no_bag else f", recording to {suite.bag_path}"), flush=True)
+        install_signal_handlers(suite)
+        if mode == "lockstep":
+            suite.before_cycle(lambda t: suite.count_input(feeder.publish_due(t)))
+            t_end = duration
+            while suite.sim_time_ns * 1e-9 < t_end and not suite._stop.is_set():
+                suite.advance(min(0.2, t_end - suite.sim_time_ns * 1e-9))
+            suite._drain(0.1)
+        else:
+            suite.spin(should_stop=lambda: suite.sim_time_ns * 1e-9 >= duration)
+        threshold = float(suite["monitor"].slack.threshold)
+        statuses = {name: probe.status(name)[0] for name in sorted(probe.statuses) if name.startswith("cableloop_monitor")}
+        data = RunData.from_probe(probe, mech)
+        summary = summarise(data, mech, threshold, statuses)
+        figure = args.figure or str(Path(args.bag if not args.no_bag else ".") /
+                                    ((suite.bag_path.name if suite.bag_path else "run") + "_summary.png"))
+        if suite.bag_path is not None and not args.figure:
+            figure = str(suite.bag_path / "summary.png")
+        summary.figure = write_figure(data, mech, threshold, figure, f"{mech.name}: goals {args.goals}")
+        bag = suite.bag_path
+    finally:
+        suite.stop()
+    summary.bag = None if bag is None else str(bag)
+    print(summary.text())
+    if bag is not None:
+        print(f"open it:   cableloop bag info {bag}\nreplay it: cableloop replay {bag}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- goal
+def cmd_goal(args: argparse.Namespace) -> int:
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.signals import SignalHandlerOptions
+
+    from msgs_py import topics
+    from msgs_py.convert import point_stamped
+    coords = [args.x, args.y] + ([] if args.z is None else [args.z])
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=_domain(args), signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        node = rclpy.create_node("cableloop_goal_cli", context=ctx)
+        pub = node.create_publisher(topics.GOAL.msg_class, topics.GOAL.name, topics.GOAL.qos)
+        deadline = time.monotonic() + args.wait
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if pub.get_subscription_count() == 0:
+            print(f"cableloop goal: no kinematics node listening on {topics.GOAL.name} in domain {_domain(args)}",
+                  file=sys.stderr)
+            return 1
+        pub.publish(point_stamped(coords, "world", 0))
+        time.sleep(0.2)  # let reliable delivery finish before the context goes away
+        print(f"published goal {coords} on {topics.GOAL.name}")
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
+    return 0
+
+
+# ----------------------------------------------------------------------------- teleop
+def cmd_teleop(args: argparse.Namespace) -> int:
+    from .teleop import run_teleop
+    return run_teleop(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="cableloop", description="cable-loop-driven parallel mechanisms: "
+                                     "ROS 2 suite, MuJoCo simulator and thesis analyses")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="the main job: drive the simulated robot through goals, record, summarise")
+    add_suite_options(run)
+    run.add_argument("--goals", default="circle", help="circle | square | FILE.csv | none (teleop only)")
+    run.add_argument("--duration", type=float, help="simulated seconds (default: the goal schedule + 2 s)")
+    speed = run.add_mutually_exclusive_group()
+    speed.add_argument("--real-time", action="store_true", help="pace the simulation to the wall clock (default)")
+    speed.add_argument("--fast", action="store_true", help="lock-step, as fast as possible, reproducible")
+    run.add_argument("--figure", help="summary figure path (default: inside the bag directory)")
+    run.set_defaults(func=cmd_run)
+
+    goal = sub.add_parser("goal", help="publish one goal to a running suite")
+    goal.add_argument("x", type=float)
+    goal.add_argument("y", type=float)
+    goal.add_argument("z", type=float, nargs="?")
+    goal.add_argument("--domain-id", type=int)
+    goal.add_argument("--wait", type=float, default=3.0, help="seconds to wait for the kinematics node")
+    goal.set_defaults(func=cmd_goal)
+
+    tel = sub.add_parser("teleop", help="keyboard teleoperation (publishes /cableloop/goal_twist)")
+    add_suite_options(tel)
+    tel.add_argument("--attach", action="store_true", help="drive a suite already running (do not start one)")
+    tel.add_argument("--speed", type=float, default=0.05, help="teleop speed, m/s")
+    tel.set_defaults(func=cmd_teleop)
+
+    import importlib
+    import importlib.util
+    for module in ("cableloop_ros.bag.cli", "cableloop_ros.sim_cli", "cableloop_ros.analysis_cli"):
+        if importlib.util.find_spec(module) is not None:  # each area adds its own subcommands
+            importlib.import_module(module).register_cli(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except CableloopError as exc:
+        print(f"cableloop {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,159 @@
+"""``cableloop_driver``: the MuJoCo simulator standing in for the hardware.
+
+Follows ``/cableloop/slider_setpoints`` (position, extrapolated with the velocity between set-points,
+plus the feed-forward force), applies ``/cableloop/disturbance_wrench``, and publishes
+``/cableloop/joint_states``, ``/cableloop/cable_tensions``, ``/cableloop/ee_position``,
+``/cableloop/markers`` and ``/clock`` (it is the suite's time source). Modes (parameter ``mode``):
+``realtime`` (paced to the wall clock), ``fast`` (as fast as the host allows) and ``lockstep``
+(no timer: the suite calls :meth:`advance` after each set-point, for reproducible runs).
+"""
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from rclpy.clock import Clock, ClockType
+
+from cableloop_sim.physics import Simulator
+from msgs_py import topics
+from msgs_py.convert import force_array, joint_state, joint_state_arrays, point_stamped, time_msg, time_ns
+from msgs_py.markers import cable_marker, marker_array, pulley_markers
+
+from .node_base import CableloopNode, guarded
+
+DEFAULTS = {
+    "mode": "realtime",  # realtime | fast | lockstep
+    "timestep": -1.0,  # s; negative: the mechanism config's timestep
+    "publish_rate": 250.0,  # Hz of simulation time: state topics and /clock
+    "marker_rate": 30.0,  # Hz of simulation time
+    "frame_id": "world",
+    "real_time_factor": 1.0,  # realtime mode: simulated seconds per wall-clock second
+}
+MODES = ("realtime", "fast", "lockstep")
+
+
+class DriverNode(CableloopNode):
+    def __init__(self, **kwargs: Any):
+        super().__init__("cableloop_driver", **kwargs)
+        p = self.params = self.declare(DEFAULTS)
+        if p["mode"] not in MODES:
+            raise ValueError(f"cableloop_driver: mode must be one of {MODES}, got {p['mode']!r}")
+        m = self.mech
+        self.sim = Simulator(m, timestep=None if p["timestep"] <= 0 else p["timestep"])
+        self.sim.reset(m.home)
+        self.dt = self.sim.timestep
+        self.steps_per_publish = max(1, int(round(1.0 / (p["publish_rate"] * self.dt))))
+        self.marker_every = max(1, int(round(p["publish_rate"] / p["marker_rate"])))
+        self.frame = p["frame_id"]
+        self._setpoint: tuple[float, np.ndarray, np.ndarray | None, np.ndarray | None] | None = None
+        self.setpoints_received = 0
+        self.last_setpoint_stamp = -1
+        self.publishes = 0
+        self._t0_sim = self.sim.state().time
+        T = topics
+        pub = lambda t: self.create_publisher(t.msg_class, t.name, t.qos)  # noqa: E731
+        self._pub_js, self._pub_ten, self._pub_ee = pub(T.JOINT_STATES), pub(T.CABLE_TENSIONS), pub(T.EE_POSITION)
+        self._pub_mk, self._pub_clock = pub(T.MARKERS), pub(T.CLOCK)
+        self.create_subscription(T.SLIDER_SETPOINTS.msg_class, T.SLIDER_SETPOINTS.name, self._on_setpoint, T.SLIDER_SETPOINTS.qos)
+        self.create_subscription(T.DISTURBANCE_WRENCH.msg_class, T.DISTURBANCE_WRENCH.name, self._on_disturbance, T.DISTURBANCE_WRENCH.qos)
+        self.joint_names = m.actuator_names + m.spring_names + ["ee_x", "ee_y", "ee_z"][: m.dof]
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._wall0: float | None = None
+        if p["mode"] == "realtime":
+            self.create_timer(self.steps_per_publish * self.dt / p["real_time_factor"], self._realtime_tick, clock=self._steady)
+        elif p["mode"] == "fast":
+            self.create_timer(0.0, self._fast_tick, clock=self._steady)
+        self.publish_state()
+
+    # -- inputs ---------------------------------------------------------------------
+    @guarded
+    def _on_setpoint(self, msg) -> None:
+        arrays = joint_state_arrays(msg, self.mech.actuator_names)
+        if arrays.position is None:
+            self.report("setpoint", "ERROR", "slider set-point without positions ignored")
+            return
+        stamp = time_ns(msg.header.stamp)
+        self._setpoint = (stamp * 1e-9, arrays.position, arrays.velocity, arrays.effort)
+        self.setpoints_received += 1
+        self.last_setpoint_stamp = stamp
+
+    @guarded
+    def _on_disturbance(self, msg) -> None:
+        f = force_array(msg, self.mech.dof)
+        self.sim.apply_force(f)
+        self.report("disturbance", "OK", f"applying {f.tolist()} N to the end-effector")
+
+    # -- stepping -------------------------------------------------------------------
+    def _command(self) -> None:
+        if self._setpoint is None:
+            return
+        t_sp, q, v, f = self._setpoint
+        t = self.sim.state().time
+        ahead = q if v is None else q + v * max(0.0, t - t_sp)  # extrapolate between set-points
+        self.sim.command(ahead, velocity=v, effort=f)
+
+    def advance(self, seconds: float) -> None:
+        """Step the simulation by ``seconds`` (whole publish periods), publishing as it goes."""
+        chunks = max(1, int(round(seconds / (self.steps_per_publish * self.dt))))
+        for _ in range(chunks):
+            self._command()
+            self.sim.step(self.steps_per_publish)
+            self.publish_state()
+
+    @guarded
+    def _realtime_tick(self) -> None:
+        now = self._steady.now().nanoseconds * 1e-9
+        if self._wall0 is None:
+            self._wall0 = now - (self.sim.state().time - self._t0_sim) / self.params["real_time_factor"]
+        due = (now - self._wall0) * self.params["real_time_factor"] - (self.sim.state().time - self._t0_sim)
+        chunks = int(due / (self.steps_per_publish * self.dt) + 1e-9)
+        for _ in range(min(chunks, 50)):  # catch up, but never spiral
+            self._command()
+            self.sim.step(self.steps_per_publish)
+            self.publish_state()
+
+    @guarded
+    def _fast_tick(self) -> None:
+        self.advance(self.steps_per_publish * self.dt)
+
+    # -- output ---------------------------------------------------------------------
+    def sim_time_ns(self) -> int:
+        return int(round(self.sim.state().time * 1e9))
+
+    def publish_state(self) -> None:
+        m, st = self.mech, self.sim.state()
+        stamp = int(round(st.time * 1e9))
+        self._pub_clock.publish(topics.CLOCK.msg_class(clock=time_msg(stamp)))
+        pos = np.concatenate([st.actuator_positions, st.spring_deformations, st.ee_position])
+        vel = np.concatenate([st.actuator_velocities, np.zeros(len(m.spring_names)), st.ee_velocity])
+        eff = np.concatenate([st.actuator_forces, st.spring_forces, np.zeros(m.dof)])
+        self._pub_js.publish(joint_state(self.joint_names, pos, vel, eff, stamp))
+        lengths = [st.cable_lengths[n] for n in m.cable_names]
+        tensions = [st.cable_tensions[n] for n in m.cable_names]
+        self._pub_ten.publish(joint_state(m.cable_names, lengths, None, tensions, stamp))
+        self._pub_ee.publish(point_stamped(st.ee_position, self.frame, stamp))
+        if self.publishes % self.marker_every == 0:
+            self._publish_markers(st, stamp, tensions)
+        self.publishes += 1
+
+    def _publish_markers(self, st, stamp: int, tensions: list[float]) -> None:
+        """Pulleys as spheres, each cable span P -> first pulley coloured from red (slack) to
+        green (at the preload-level tension, twice the slack threshold at least)."""
+        m = self.mech
+        starts, ends, cable = m.span_points(st.ee_position)
+        span_tension = np.asarray(tensions)[cable]
+        slack = float(m.config["min_tension"])
+        taut = max(2 * slack, float(np.median(span_tension)), 1e-6 + slack)
+        markers = pulley_markers(ends, self.frame, stamp)
+        markers.append(cable_marker(np.stack([starts, ends], axis=1), span_tension, slack, taut, self.frame, stamp))
+        self._pub_mk.publish(marker_array(markers))
+
+
+def main(args: list[str] | None = None) -> None:
+    from .suite import run_single_node
+    run_single_node(DriverNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,149 @@
+"""``cableloop_kinematics``: Cartesian goals in, slider set-points and tension estimates out.
+
+Subscribes ``/cableloop/goal``, ``/cableloop/goal_twist``, ``/cableloop/payload_wrench``; each cycle
+(``rate``, default 250 Hz, on the node clock, i.e. simulation time with ``use_sim_time``) publishes
+``/cableloop/target``, ``/cableloop/slider_setpoints``, ``/cableloop/tension_estimates`` and
+``/cableloop/spring_estimates``. Inputs are applied at the start of the next cycle, so a run is
+reproducible from its inputs. Statuses ``cableloop_kinematics: goal`` (OK following, WARN
+rejected/clamped outside the workspace, ERROR malformed) and ``...: teleop``.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import rclpy
+
+from cableloop_sim.reference import ReferenceGenerator
+from cableloop_sim.trajectory import Limits
+from msgs_py import topics
+from msgs_py.convert import force_array, joint_state, point_array, point_stamped, twist_linear
+from msgs_py.errors import MessageError
+
+from .node_base import CableloopNode, guarded
+
+DEFAULTS = {
+    "rate": 250.0,  # Hz
+    "max_velocity": 0.2,  # m/s
+    "max_acceleration": 1.0,  # m/s^2
+    "min_tension": -1.0,  # N; negative: the mechanism's ``min_tension``
+    "out_of_workspace": "reject",  # or "clamp"
+    "teleop_timeout": 0.1,  # s
+    "frame_id": "world",
+    "timers": True,  # False: the suite calls cycle() itself (lock-step)
+}
+
+
+class KinematicsNode(CableloopNode):
+    def __init__(self, **kwargs: Any):
+        super().__init__("cableloop_kinematics", **kwargs)
+        self.params = self.declare(DEFAULTS)
+        m = self.mech
+        f_min = self.params["min_tension"]
+        self.limits = Limits(self.params["max_velocity"], self.params["max_acceleration"],
+                             m.config["min_tension"] if f_min < 0 else f_min)
+        self.generator = ReferenceGenerator(m, self.limits, self.params["out_of_workspace"],
+                                            self.params["teleop_timeout"])
+        self.period = 1.0 / self.params["rate"]
+        self.frame = self.params["frame_id"]
+        self._pending: list[tuple[str, Any]] = []
+        self.inputs_received = 0
+        self.cycles = 0
+        self._last_t: float | None = None
+        T = topics
+        self._pub_target = self.create_publisher(T.TARGET.msg_class, T.TARGET.name, T.TARGET.qos)
+        self._pub_set = self.create_publisher(T.SLIDER_SETPOINTS.msg_class, T.SLIDER_SETPOINTS.name, T.SLIDER_SETPOINTS.qos)
+        self._pub_ten = self.create_publisher(T.TENSION_ESTIMATES.msg_class, T.TENSION_ESTIMATES.name, T.TENSION_ESTIMATES.qos)
+        self._pub_spr = self.create_publisher(T.SPRING_ESTIMATES.msg_class, T.SPRING_ESTIMATES.name, T.SPRING_ESTIMATES.qos)
+        for t, cb in ((T.GOAL, self._on_goal), (T.GOAL_TWIST, self._on_twist), (T.PAYLOAD_WRENCH, self._on_payload)):
+            self.create_subscription(t.msg_class, t.name, cb, t.qos)
+        if self.params["timers"]:
+            self.create_timer(self.period, self.cycle)
+        self.last_setpoint = None
+
+    # -- inputs: validated on arrival, applied at the next cycle ---------------------
+    @guarded
+    def _on_goal(self, msg) -> None:
+        self.inputs_received += 1
+        try:
+            goal = point_array(msg, self.mech.dof, frame_ids=(self.frame, ""))
+        except MessageError as exc:
+            self.report("goal", "ERROR", f"goal rejected: {exc}; holding {self._here()}")
+            return
+        self._pending.append(("goal", goal))
+
+    @guarded
+    def _on_twist(self, msg) -> None:
+        self.inputs_received += 1
+        try:
+            if msg.header.frame_id not in (self.frame, ""):
+                raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: {(self.frame, '')}")
+            v = twist_linear(msg, self.mech.dof)
+        except MessageError as exc:
+            self.report("teleop", "ERROR", f"twist rejected: {exc}")
+            return
+        self._pending.append(("twist", v))
+
+    @guarded
+    def _on_payload(self, msg) -> None:
+        self.inputs_received += 1
+        try:
+            f = force_array(msg, self.mech.dof)
+        except MessageError as exc:
+            self.report("payload", "ERROR", f"payload rejected: {exc}")
+            return
+        self._pending.append(("payload", f))
+
+    def _here(self) -> str:
+        return "(" + ", ".join(f"{x:.4g}" for x in self.generator.p) + ")"
+
+    def _apply_inputs(self, t: float) -> None:
+        pending, self._pending = self._pending, []
+        for kind, value in pending:
+            if kind == "payload":
+                self.generator.set_payload(value)
+                self.report("payload", "OK", f"expected payload {value.tolist()} N")
+            elif kind == "twist":
+                self.generator.set_twist(value, t)
+            else:
+                res = self.generator.set_goal(value, t)
+                values = {"goal": value.tolist(), "target": res.goal.tolist()}
+                if res.rejection is not None and res.rejection.slack_cables:
+                    values["slack_cables"] = " ".join(res.rejection.slack_cables)
+                if res.rejection is not None and res.rejection.where is not None:
+                    values["where"] = res.rejection.where.tolist()
+                level = "OK" if res.accepted and not res.clamped else "WARN"
+                self.report("goal", level, res.message if res.accepted else f"{res.message}; holding {self._here()}", values)
+
+    # -- cycle ----------------------------------------------------------------------
+    @guarded
+    def cycle(self, now_ns: int | None = None) -> None:
+        """Apply pending inputs, advance the reference, publish target, set-points and estimates."""
+        stamp = self.stamp_ns() if now_ns is None else int(now_ns)
+        t = stamp * 1e-9
+        dt = self.period if self._last_t is None or t <= self._last_t else t - self._last_t
+        self._last_t = t
+        self._apply_inputs(t)
+        was_stopped = self.generator.teleop.stopped_at_boundary
+        sp = self.generator.update(t, dt)
+        if self.generator.teleop.stopped_at_boundary and not was_stopped:
+            self.report("teleop", "WARN", f"teleop braked at the workspace boundary near {self._here()}")
+        m = self.mech
+        self._pub_target.publish(point_stamped(sp.position, self.frame, stamp))
+        self._pub_set.publish(joint_state(m.actuator_names, sp.actuator_positions, sp.actuator_velocities,
+                                          sp.actuator_forces, stamp))
+        self._pub_ten.publish(joint_state(m.cable_names, sp.cable_lengths, None, sp.tensions, stamp))
+        if m.spring_names:
+            self._pub_spr.publish(joint_state(m.spring_names, sp.spring_deformations, None, sp.spring_forces, stamp))
+        self.last_setpoint = sp
+        self.cycles += 1
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node alone (``python -m cableloop_ros.kinematics_node --ros-args ...``)."""
+    from .suite import run_single_node
+    run_single_node(KinematicsNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,83 @@
+"""A node that watches every contract topic and can publish the user-side inputs: what the CLI's
+summary and the pytest plugin's handle are built on."""
+from __future__ import annotations
+
+import threading
+from collections import defaultdict, deque
+from typing import Any, Callable, Iterable
+
+import numpy as np
+from rclpy.node import Node
+
+from msgs_py import topics
+from msgs_py.convert import point_stamped, twist_stamped, wrench_stamped
+from msgs_py.diagnostics import level_name
+
+WATCHED = (topics.TARGET, topics.SLIDER_SETPOINTS, topics.TENSION_ESTIMATES, topics.SPRING_ESTIMATES,
+           topics.JOINT_STATES, topics.CABLE_TENSIONS, topics.EE_POSITION, topics.MARKERS,
+           topics.DIAGNOSTICS, topics.CLOCK, topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH,
+           topics.DISTURBANCE_WRENCH)
+
+
+class Probe(Node):
+    """Keeps the latest message of each topic, a bounded history, and the latest status by name."""
+
+    def __init__(self, name: str = "cableloop_probe", history: int = 100_000, **kwargs: Any):
+        super().__init__(name, **kwargs)
+        self._lock = threading.Lock()
+        self.latest: dict[str, Any] = {}
+        self.history: dict[str, deque] = defaultdict(lambda: deque(maxlen=history))
+        self.counts: dict[str, int] = defaultdict(int)
+        self.statuses: dict[str, Any] = {}
+        self.status_log: list[tuple[int, str, str, str]] = []  # (stamp ns, name, level, message)
+        self._listeners: list[Callable[[str, Any], None]] = []
+        for t in WATCHED:
+            self.create_subscription(t.msg_class, t.name, lambda msg, name=t.name: self._on(name, msg), t.qos)
+        pub = lambda t: self.create_publisher(t.msg_class, t.name, t.qos)  # noqa: E731
+        self._pubs = {t.name: pub(t) for t in (topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH,
+                                               topics.DISTURBANCE_WRENCH)}
+
+    def _on(self, name: str, msg: Any) -> None:
+        with self._lock:
+            self.latest[name] = msg
+            self.history[name].append(msg)
+            self.counts[name] += 1
+            if name == topics.DIAGNOSTICS.name:
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                for s in msg.status:
+                    previous = self.statuses.get(s.name)
+                    self.statuses[s.name] = s
+                    if previous is None or previous.level != s.level or previous.message != s.message:
+                        self.status_log.append((stamp, s.name, level_name(s.level), s.message))
+        for listener in self._listeners:
+            listener(name, msg)
+
+    def listen(self, callback: Callable[[str, Any], None]) -> None:
+        self._listeners.append(callback)
+
+    # -- queries --------------------------------------------------------------------
+    def status(self, name: str) -> tuple[str, str] | None:
+        """(level, message) of the latest status called ``name``, or None."""
+        s = self.statuses.get(name)
+        return None if s is None else (level_name(s.level), s.message)
+
+    def messages(self, topic: str) -> list[Any]:
+        with self._lock:
+            return list(self.history.get(topic, ()))
+
+    # -- inputs ---------------------------------------------------------------------
+    def publish_goal(self, p: Iterable[float], stamp_ns: int = 0, frame_id: str = "world") -> None:
+        self._pubs[topics.GOAL.name].publish(point_stamped(np.asarray(p, float), frame_id, stamp_ns))
+
+    def publish_raw(self, topic: str, msg: Any) -> None:
+        """Publish any message on one of the input topics (e.g. a deliberately malformed goal)."""
+        self._pubs[topic].publish(msg)
+
+    def publish_twist(self, v: Iterable[float], stamp_ns: int = 0, frame_id: str = "world") -> None:
+        self._pubs[topics.GOAL_TWIST.name].publish(twist_stamped(np.asarray(v, float), frame_id, stamp_ns))
+
+    def publish_payload(self, f: Iterable[float], stamp_ns: int = 0) -> None:
+        self._pubs[topics.PAYLOAD_WRENCH.name].publish(wrench_stamped(np.asarray(f, float), "world", stamp_ns))
+
+    def publish_disturbance(self, f: Iterable[float], stamp_ns: int = 0) -> None:
+        self._pubs[topics.DISTURBANCE_WRENCH.name].publish(wrench_stamped(np.asarray(f, float), "world", stamp_ns))

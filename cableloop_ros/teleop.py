@@ -1,0 +1,110 @@
+"""``cableloop teleop``: keyboard teleoperation in a terminal, publishing ``/cableloop/goal_twist``.
+
+Keys: w/s +-y, a/d -+x, r/f +-z (spatial), space or x stop, +/- speed, q quit. The current
+velocity is re-sent at 20 Hz (the kinematics node stops 0.1 s after the last twist).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import select
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+KEYS = {"w": (0, 1.0), "s": (0, -1.0), "a": (0, -1.0), "d": (0, 1.0), "r": (0, 1.0), "f": (0, -1.0)}
+AXIS = {"w": 1, "s": 1, "a": 0, "d": 0, "r": 2, "f": 2}
+HELP = "w/s: +y/-y  a/d: -x/+x  r/f: +z/-z  space/x: stop  +/-: speed  q: quit"
+
+
+class KeyMap:
+    """Turns key presses into a velocity command of ``dof`` components."""
+
+    def __init__(self, dof: int, speed: float):
+        self.dof, self.speed = dof, float(speed)
+        self.velocity = np.zeros(dof)
+        self.quit = False
+
+    def press(self, key: str) -> np.ndarray:
+        if key in AXIS and AXIS[key] < self.dof:
+            self.velocity = np.zeros(self.dof)
+            self.velocity[AXIS[key]] = KEYS[key][1] * self.speed
+        elif key in (" ", "x"):
+            self.velocity = np.zeros(self.dof)
+        elif key == "+":
+            self.speed *= 1.25
+            self.velocity *= 1.25
+        elif key == "-":
+            self.speed /= 1.25
+            self.velocity /= 1.25
+        elif key in ("q", "\x03", "\x04"):
+            self.quit = True
+            self.velocity = np.zeros(self.dof)
+        return self.velocity.copy()
+
+
+def run_teleop(args: argparse.Namespace) -> int:
+    from .cli import _domain, _overrides, default_params_file
+    from .probe import Probe
+    from .suite import Suite, SuiteConfig, install_signal_handlers
+
+    nodes = [] if args.attach else ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
+    suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=_overrides(args.set),
+                              params_file=args.params or default_params_file(), mode="realtime",
+                              domain_id=_domain(args), bag_dir=args.bag, metadata={"goal_source": "teleop"}))
+    suite.start()
+    probe = suite.add_node(Probe(context=suite.context))
+    keys = KeyMap(suite.mech.dof, args.speed)
+    install_signal_handlers(suite)
+    suite.spin_background()
+    tty = _RawTerminal() if sys.stdin.isatty() else None
+    print(HELP, flush=True)
+    try:
+        last = 0.0
+        while not keys.quit and not suite._stop.is_set():
+            key = _read_key(0.05)
+            if key:
+                keys.press(key)
+            now = time.monotonic()
+            if now - last >= 0.05:
+                probe.publish_twist(keys.velocity)
+                last = now
+                ee = probe.latest.get("/cableloop/ee_position")
+                if ee is not None:
+                    sys.stdout.write(f"\r v = {np.round(keys.velocity, 3)} m/s   ee = "
+                                     f"({ee.point.x:+.3f}, {ee.point.y:+.3f}, {ee.point.z:+.3f})   ")
+                    sys.stdout.flush()
+    finally:
+        if tty is not None:
+            tty.restore()
+        print()
+        bag = suite.bag_path
+        suite.stop()
+        if bag is not None:
+            print(f"recorded {bag}")
+    return 0
+
+
+def _read_key(timeout: float) -> str | None:
+    ready, _, _ = select.select([sys.stdin], [], [], timeout)
+    if not ready:
+        return None
+    ch = os.read(sys.stdin.fileno(), 1)
+    return ch.decode(errors="ignore") if ch else "q"
+
+
+class _RawTerminal:
+    """cbreak mode for single-key reads; restored on exit."""
+
+    def __init__(self) -> None:
+        import termios
+        import tty
+        self.fd = sys.stdin.fileno()
+        self.saved: Any = termios.tcgetattr(self.fd)
+        tty.setcbreak(self.fd)
+
+    def restore(self) -> None:
+        import termios
+        termios.tcsetattr(self.fd, termios.TCSADRAIN, self.saved)

@@ -1,0 +1,131 @@
+"""The reference the kinematics node tracks: goals, velocity teleop, payload, and for each cycle
+the set-points and model estimates that follow from it. No ROS here; the node is plumbing.
+
+Each cycle gives the target (p, v, a), the actuator set-points (IK position, J v velocity and the
+feed-forward force of ``mech.dynamics``), and the model's cable tensions and spring forces.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._arrays import as_batch
+from .mechanism import Mechanism
+from .trajectory import Limits, Move, Rejection, VelocityTeleop, clamp_goal, explain, plan_move
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """One cycle's output, arrays in the mechanism's name orders."""
+
+    time: float
+    position: np.ndarray  # target p
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    actuator_positions: np.ndarray
+    actuator_velocities: np.ndarray
+    actuator_forces: np.ndarray  # feed-forward
+    cable_lengths: np.ndarray
+    tensions: np.ndarray
+    spring_deformations: np.ndarray  # empty for spring-less mechanisms
+    spring_forces: np.ndarray
+    feasible: bool
+
+
+@dataclass(frozen=True)
+class GoalResult:
+    """What became of a goal: ``accepted`` (maybe ``clamped`` to ``goal``) or rejected with a reason."""
+
+    accepted: bool
+    goal: np.ndarray
+    message: str
+    clamped: bool = False
+    rejection: Rejection | None = None
+
+
+class ReferenceGenerator:
+    """Holds the present reference and turns goals, twists and the payload into set-points."""
+
+    def __init__(self, mech: Mechanism, limits: Limits, out_of_workspace: str = "reject",
+                 teleop_timeout: float = 0.1, start=None):
+        if out_of_workspace not in ("reject", "clamp"):
+            from .errors import InputError
+            raise InputError(f"out_of_workspace must be 'reject' or 'clamp', got {out_of_workspace!r}")
+        self.mech = mech
+        self.limits = limits
+        self.out_of_workspace = out_of_workspace
+        self.payload = np.zeros(mech.dof)
+        p = mech.home.copy() if start is None else as_batch(start, mech.dof, "start")[0][0]
+        self.p, self.v, self.a = p, np.zeros(mech.dof), np.zeros(mech.dof)
+        self.move: Move | None = None
+        self.teleop = VelocityTeleop(mech, limits, timeout=teleop_timeout, p=p.copy())
+        self.mode = "hold"  # hold | move | teleop
+        self.last_valid_goal = p.copy()
+
+    # -- inputs --------------------------------------------------------------------
+    def set_payload(self, f_ext) -> None:
+        self.payload = as_batch(f_ext, self.mech.dof, "payload")[0][0]
+
+    def set_goal(self, goal, t: float) -> GoalResult:
+        """Plan a move to ``goal`` from the present reference state; keep the old one if rejected."""
+        goal = as_batch(goal, self.mech.dof, "goal")[0][0]
+        plan = plan_move(self.mech, self.p, self.v, self.a, goal, self.limits, t0=t, f_ext=self.payload)
+        clamped = False
+        if isinstance(plan, Rejection) and self.out_of_workspace == "clamp":
+            target = clamp_goal(self.mech, self.p, goal, self.payload, self.limits.f_min)
+            plan2 = plan_move(self.mech, self.p, self.v, self.a, target, self.limits, t0=t, f_ext=self.payload)
+            if isinstance(plan2, Move):
+                reason = plan.message
+                plan, clamped = plan2, True
+                self._start(plan)
+                return GoalResult(True, target, f"goal clamped to {_fmt(target)} ({reason})", True, None)
+        if isinstance(plan, Rejection):
+            return GoalResult(False, goal, f"goal {_fmt(goal)} rejected: {plan.message}", False, plan)
+        self._start(plan)
+        return GoalResult(True, goal, f"following goal {_fmt(goal)} (arrives in {plan.duration:.3g} s)", clamped)
+
+    def _start(self, plan: Move) -> None:
+        self.move = plan
+        self.mode = "move"
+        self.last_valid_goal = plan.goal.copy()
+
+    def set_twist(self, velocity, t: float) -> None:
+        """A teleop velocity command: the reference switches to teleop from its present state."""
+        if self.mode != "teleop":
+            self.teleop.p, self.teleop.v = self.p.copy(), self.v.copy()
+            self.mode = "teleop"
+            self.move = None
+        self.teleop.set_command(velocity, t)
+
+    # -- cycle ---------------------------------------------------------------------
+    def update(self, t: float, dt: float) -> Setpoint:
+        """Advance the reference to time t (dt since the last cycle) and evaluate the model there."""
+        if self.mode == "move" and self.move is not None:
+            self.p, self.v, self.a = self.move.sample(t)
+            if self.move.finished(t):
+                self.p, self.v, self.a = self.move.goal.copy(), np.zeros_like(self.v), np.zeros_like(self.a)
+                self.mode = "hold"
+        elif self.mode == "teleop":
+            self.p, self.v, self.a = self.teleop.step(t, dt, self.payload)
+            if not self.teleop.active(t):
+                self.mode = "hold"
+                self.v, self.a = np.zeros_like(self.v), np.zeros_like(self.a)
+        return self.evaluate(t)
+
+    def evaluate(self, t: float) -> Setpoint:
+        m = self.mech
+        ik = m.inverse_kinematics(self.p)
+        dyn = m.dynamics(self.p, self.v, self.a, self.payload, f_min=self.limits.f_min)
+        springs = ik.springs if m.spring_names else np.zeros(0)
+        spring_forces = dyn.spring_forces if m.spring_names else np.zeros(0)
+        return Setpoint(t, self.p.copy(), self.v.copy(), self.a.copy(), ik.actuators, m.jacobian(self.p) @ self.v,
+                        dyn.actuator_forces, ik.cable_lengths, dyn.tensions, springs, spring_forces,
+                        bool(dyn.feasible))
+
+    def explain(self, p) -> Rejection:
+        return explain(self.mech, np.asarray(p, float), self.payload, self.limits.f_min)
+
+
+def _fmt(p: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x:.4g}" for x in p) + ")"

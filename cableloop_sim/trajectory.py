@@ -1,0 +1,257 @@
+"""Smooth, time-parametrised reference motion for the kinematics node, checked with the model.
+
+* :func:`plan_move`: a quintic from the present state (p, v, a) to a goal at rest, with the shortest
+  duration (on a geometric grid refined by bisection) that keeps the speed and acceleration within
+  their limits, every pose of the path inside the static workspace for the expected payload, and
+  every cable tension of ``mech.dynamics`` along it at or above ``f_min`` (no cable asked to push).
+* :class:`VelocityTeleop`: integrates a commanded velocity with an acceleration limit, brakes in
+  time before the workspace boundary, and stops when commands stop arriving.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._arrays import as_batch, finite_scalar
+from .mechanism import Mechanism
+
+
+@dataclass(frozen=True)
+class Move:
+    """p(t) = sum_k c_k (t - t0)^k for t in [t0, t0 + duration], then at rest at the goal."""
+
+    t0: float
+    duration: float
+    coeffs: np.ndarray  # (6, dof)
+    goal: np.ndarray
+
+    def sample(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(p, v, a) at time(s) t; shape (dof,) for a scalar t, else (len(t), dof)."""
+        ts = np.atleast_1d(np.asarray(t, dtype=float))
+        tau = np.clip(ts - self.t0, 0.0, self.duration)[:, None]
+        c = self.coeffs
+        p = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
+        v = c[1] + tau * (2 * c[2] + tau * (3 * c[3] + tau * (4 * c[4] + tau * 5 * c[5])))
+        a = 2 * c[2] + tau * (6 * c[3] + tau * (12 * c[4] + tau * 20 * c[5]))
+        done = (ts - self.t0 >= self.duration)[:, None]
+        v, a = np.where(done, 0.0, v), np.where(done, 0.0, a)
+        if np.ndim(t) == 0:
+            return p[0], v[0], a[0]
+        return p, v, a
+
+    def finished(self, t: float) -> bool:
+        return t - self.t0 >= self.duration
+
+
+def quintic(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, goal: np.ndarray, T: float) -> np.ndarray:
+    """Coefficients of the quintic from (p0, v0, a0) to (goal, 0, 0) in time T, (6, dof)."""
+    h = goal - p0
+    c3 = (20 * h - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)
+    c4 = (-30 * h + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)
+    c5 = (12 * h - 6 * v0 * T - a0 * T**2) / (2 * T**5)
+    return np.stack([p0, v0, a0 / 2, c3, c4, c5])
+
+
+@dataclass(frozen=True)
+class Rejection:
+    """Why a goal cannot be followed: a message, the first bad pose and the cables that go slack."""
+
+    message: str
+    where: np.ndarray | None = None
+    slack_cables: tuple[str, ...] = ()
+
+
+def explain(mech: Mechanism, p: np.ndarray, f_ext: np.ndarray | None, f_min: float) -> Rejection:
+    """Which constraint a pose violates, in words (footprint, or the slack cables and tensions)."""
+    if not mech.footprint.contains(p[None])[0]:
+        lo, hi = mech.footprint.lower, mech.footprint.upper
+        return Rejection(f"{_fmt(p)} is outside the footprint of {mech.name} (bounds {_fmt(lo)} to {_fmt(hi)})", p)
+    st = mech.statics(p, f_ext, f_min=f_min)
+    slack = tuple(n for n, s in zip(mech.cable_names, np.atleast_1d(st.slack)) if s)
+    if slack:
+        t = dict(zip(mech.cable_names, st.tensions))
+        detail = ", ".join(f"{n} ({t[n]:.3g} N)" for n in slack)
+        return Rejection(f"at {_fmt(p)} cable {detail} would go slack (below {f_min:g} N)", p, slack)
+    if mech.spring_names and np.any(st.spring_forces < 0):
+        return Rejection(f"at {_fmt(p)} a spring would have to push", p)
+    return Rejection(f"{_fmt(p)} is in the workspace", None)
+
+
+def _fmt(p: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x:.4g}" for x in np.asarray(p, dtype=float)) + ")"
+
+
+@dataclass
+class Limits:
+    """Motion limits of the reference: speed (m/s), acceleration (m/s^2), and the tension floor."""
+
+    max_velocity: float = 0.2
+    max_acceleration: float = 1.0
+    f_min: float = 0.0
+    samples: int = 48  # poses checked along each candidate path
+
+    def __post_init__(self) -> None:
+        self.max_velocity = finite_scalar(self.max_velocity, "max_velocity", minimum=1e-9)
+        self.max_acceleration = finite_scalar(self.max_acceleration, "max_acceleration", minimum=1e-9)
+        self.f_min = finite_scalar(self.f_min, "f_min", minimum=0.0)
+
+
+def _path_ok(mech: Mechanism, P: np.ndarray, V: np.ndarray, A: np.ndarray, f_ext: np.ndarray | None,
+             limits: Limits) -> np.ndarray:
+    """Per sample: inside the workspace for the payload and dynamically taut."""
+    ok = mech.in_workspace(P, None if f_ext is None else np.stack([f_ext, f_ext]), limits.f_min)
+    if np.any(ok):
+        dyn = mech.dynamics(P[ok], V[ok], A[ok], f_ext, f_min=limits.f_min)
+        ok[ok] = np.atleast_1d(dyn.feasible)
+    return ok
+
+
+def plan_move(mech: Mechanism, p0, v0, a0, goal, limits: Limits, t0: float = 0.0,
+              f_ext=None) -> Move | Rejection:
+    """The fastest admissible quintic to ``goal`` (see module doc), or why there is none."""
+    p0, v0, a0, goal = (as_batch(x, mech.dof, name)[0][0] for x, name in
+                        ((p0, "p0"), (v0, "v0"), (a0, "a0"), (goal, "goal")))
+    f = None if f_ext is None else as_batch(f_ext, mech.dof, "f_ext")[0][0]
+    here = mech.in_workspace(goal, None if f is None else np.stack([f, f]), limits.f_min)
+    if not here:
+        return explain(mech, goal, f, limits.f_min)
+    dist = float(np.linalg.norm(goal - p0))
+    speed = float(np.linalg.norm(v0))
+    if dist < 1e-12 and speed < 1e-12 and np.linalg.norm(a0) < 1e-12:
+        return Move(t0, 0.0, quintic(p0, v0, a0, goal, 1.0) * np.array([1, 0, 0, 0, 0, 0])[:, None], goal)
+    # Lower bound on T from the rest-to-rest quintic's peaks (15/8 d/T, 5.77 d/T^2), then a sweep.
+    T_lo = max(1.875 * dist / limits.max_velocity, np.sqrt(5.7735 * dist / limits.max_acceleration),
+               speed / limits.max_acceleration, 1e-3)
+    grid = T_lo * np.geomspace(1.0, 64.0, 25)
+    tau = np.linspace(0.0, 1.0, limits.samples)
+    best = None
+    for k, T in enumerate(grid):
+        if _admissible(mech, p0, v0, a0, goal, T, tau, f, limits):
+            best = k
+            break
+    if best is None:
+        bad = _first_bad(mech, p0, v0, a0, goal, grid[-1], tau, f, limits)
+        return Rejection(f"no admissible path to {_fmt(goal)}: " + explain(mech, bad, f, limits.f_min).message
+                         if bad is not None else f"no admissible path to {_fmt(goal)} within the limits",
+                         bad, explain(mech, bad, f, limits.f_min).slack_cables if bad is not None else ())
+    hi = grid[best]
+    lo = grid[best - 1] if best > 0 else hi / 1.2
+    for _ in range(8):  # refine towards the shortest admissible duration
+        mid = 0.5 * (lo + hi)
+        if _admissible(mech, p0, v0, a0, goal, mid, tau, f, limits):
+            hi = mid
+        else:
+            lo = mid
+    return Move(t0, float(hi), quintic(p0, v0, a0, goal, hi), goal)
+
+
+def _samples(p0, v0, a0, goal, T, tau):
+    move = Move(0.0, T, quintic(p0, v0, a0, goal, T), goal)
+    return move.sample(tau * T)
+
+
+def _admissible(mech, p0, v0, a0, goal, T, tau, f, limits) -> bool:
+    P, V, A = _samples(p0, v0, a0, goal, T, tau)
+    if np.linalg.norm(V, axis=1).max() > limits.max_velocity * (1 + 1e-9) + np.linalg.norm(v0):
+        return False
+    if np.linalg.norm(A, axis=1).max() > limits.max_acceleration * (1 + 1e-9) + np.linalg.norm(a0):
+        return False
+    if not np.all(mech.footprint.contains(P)):
+        return False
+    return bool(np.all(_path_ok(mech, P, V, A, f, limits)))
+
+
+def _first_bad(mech, p0, v0, a0, goal, T, tau, f, limits) -> np.ndarray | None:
+    P, V, A = _samples(p0, v0, a0, goal, T, tau)
+    inside = mech.footprint.contains(P)
+    if not np.all(inside):
+        return P[int(np.argmin(inside))]
+    ok = _path_ok(mech, P, V, A, f, limits)
+    return None if np.all(ok) else P[int(np.argmin(ok))]
+
+
+def clamp_goal(mech: Mechanism, start, goal, f_ext=None, f_min: float = 0.0) -> np.ndarray:
+    """The last pose of the segment start -> goal still in the static workspace (for 'clamp' mode)."""
+    from .analysis.workspace import boundary_along
+    start, goal = (as_batch(x, mech.dof, n)[0][0] for x, n in ((start, "start"), (goal, "goal")))
+    d = goal - start
+    length = float(np.linalg.norm(d))
+    if length == 0:
+        return start
+    f = None if f_ext is None else np.stack([f_ext, f_ext])
+    reach = boundary_along(mech, d, origin=start, f_ext_box=f, f_min=f_min)
+    return start + d / length * min(length, reach * (1 - 1e-6))
+
+
+@dataclass
+class VelocityTeleop:
+    """Integrates a commanded end-effector velocity (``/cableloop/goal_twist``).
+
+    The reference velocity follows the command within the acceleration limit; commands older than
+    ``timeout`` count as zero; the reference brakes so as to stop inside the workspace.
+    """
+
+    mech: Mechanism
+    limits: Limits
+    timeout: float = 0.1
+    p: np.ndarray = field(default=None)  # type: ignore[assignment]
+    v: np.ndarray = field(default=None)  # type: ignore[assignment]
+    command: np.ndarray = field(default=None)  # type: ignore[assignment]
+    command_time: float = -np.inf
+    stopped_at_boundary: bool = False
+
+    def __post_init__(self) -> None:
+        dof = self.mech.dof
+        self.p = self.mech.home.copy() if self.p is None else np.asarray(self.p, dtype=float)
+        self.v = np.zeros(dof) if self.v is None else np.asarray(self.v, dtype=float)
+        self.command = np.zeros(dof)
+
+    def set_command(self, velocity, t: float) -> None:
+        v, _ = as_batch(velocity, self.mech.dof, "velocity")
+        self.command = v[0]
+        self.command_time = float(t)
+
+    def active(self, t: float) -> bool:
+        """Whether a command is fresh or the reference is still moving."""
+        return (t - self.command_time <= self.timeout) or bool(np.linalg.norm(self.v) > 0)
+
+    def step(self, t: float, dt: float, f_ext=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance by dt; returns the new (p, v, a)."""
+        lim = self.limits
+        box = None if f_ext is None else np.stack([np.asarray(f_ext, float)] * 2)
+        want = self.command if t - self.command_time <= self.timeout else np.zeros_like(self.v)
+        want = _clip_norm(want, lim.max_velocity)
+        self.stopped_at_boundary = False
+        for braking in (False, True):
+            if braking:
+                want = np.zeros_like(want)
+            dv = _clip_norm(want - self.v, lim.max_acceleration * dt)
+            v_next = self.v + dv
+            p_next = self.p + (self.v + 0.5 * dv) * dt
+            speed = float(np.linalg.norm(v_next))
+            # where the reference would stop if it braked from here at the acceleration limit
+            ahead = p_next + (v_next / speed * (speed**2 / (2 * lim.max_acceleration) + speed * dt)
+                              if speed > 0 else 0.0)
+            if self.mech.in_workspace(np.stack([p_next, ahead]), box, lim.f_min).all():
+                break
+            self.stopped_at_boundary = True
+        else:  # even braking leaves the workspace: hold the last pose
+            self.v = np.zeros_like(self.v)
+            return self.p.copy(), self.v.copy(), np.zeros_like(self.v)
+        a = dv / dt
+        if not bool(self.mech.dynamics(p_next, v_next, a, f_ext, f_min=lim.f_min).feasible):
+            # an acceleration that would slacken a cable: coast at the present velocity instead
+            a, v_next, p_next = np.zeros_like(a), self.v.copy(), self.p + self.v * dt
+        self.p, self.v = p_next, v_next
+        if np.linalg.norm(self.v) < 1e-12:
+            self.v = np.zeros_like(self.v)
+        return self.p.copy(), self.v.copy(), a
+
+
+def _clip_norm(x: np.ndarray, limit: float) -> np.ndarray:
+    n = float(np.linalg.norm(x))
+    return x if n <= limit or n == 0 else x * (limit / n)
+
+
+__all__ = ["Move", "Limits", "Rejection", "plan_move", "clamp_goal", "explain", "quintic", "VelocityTeleop"]

@@ -1,0 +1,32 @@
+# ROS 2 parameters of the cableloop suite (rcl parameter-file format). Every node reads the
+# '/**' block; node blocks override it. Mechanism overrides (contract section 1) may be set here
+# too, e.g. 'preload: 30.0' under '/**'.
+/**:
+  ros__parameters:
+    mechanism: planar_symmetric   # name in config/mechanisms/ or a path to a YAML file
+
+cableloop_kinematics:
+  ros__parameters:
+    rate: 250.0                 # Hz, cycles on simulation time
+    max_velocity: 0.2           # m/s of the reference
+    max_acceleration: 1.0       # m/s^2 of the reference
+    min_tension: -1.0           # N kept in every cable; negative = the mechanism's min_tension
+    out_of_workspace: reject    # reject | clamp (to the workspace boundary)
+    teleop_timeout: 0.1         # s without /cableloop/goal_twist before teleop stops
+    frame_id: world
+
+cableloop_driver:
+  ros__parameters:
+    timestep: -1.0              # s; negative = the mechanism's simulation.timestep
+    publish_rate: 250.0         # Hz of simulation time: state topics and /clock
+    marker_rate: 30.0           # Hz of simulation time
+    real_time_factor: 1.0       # realtime mode
+
+cableloop_monitor:
+  ros__parameters:
+    rate: 10.0                  # Hz, wall clock
+    slack_threshold: -1.0       # N; negative = the mechanism's min_tension
+    slack_debounce: 0.01        # s of simulation time below the threshold before "slack"
+    tracking_warn: 0.005        # m
+    tracking_error: 0.02        # m
+    driver_timeout: 0.5         # s of wall clock without state -> STALE
