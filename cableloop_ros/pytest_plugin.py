@@ -1,3 +1,48 @@
-"""pytest plugin (``pytest11`` entry point ``cableloop``): fixtures that start the cableloop suite
-in-process on a fresh ROS domain, for launch-free integration tests. Fixtures are defined in
-:mod:`cableloop_ros.testing`; importing here must stay cheap (no rclpy at collection time)."""
+"""pytest plugin (entry point ``cableloop`` in the ``pytest11`` group): fixtures that start the
+cableloop suite in-process on a fresh ROS domain id, for launch-free integration tests.
+
+Fixtures:
+
+* ``cableloop_suite``: a running suite (kinematics, driver, monitor) in lock-step mode on the
+  default mechanism, yielded as a :class:`cableloop_ros.testing.SuiteHandle`; configure it with
+  ``@pytest.mark.cableloop(mechanism=..., mode=..., nodes=..., overrides=..., parameters=...)``.
+* ``cableloop_suite_factory``: ``start(**same options)`` for several suites or custom set-ups;
+  everything started is stopped at teardown.
+
+Importing this module is cheap: rclpy is only imported when a fixture is used.
+"""
+from __future__ import annotations
+
+import os
+from typing import Any, Callable, Iterator
+
+import pytest
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "cableloop(**options): options of the cableloop_suite fixture "
+                            "(mechanism, mode, nodes, overrides, parameters)")
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+@pytest.fixture
+def cableloop_suite_factory() -> Iterator[Callable[..., Any]]:
+    from cableloop_ros.testing import start_suite
+    started: list[Any] = []
+
+    def start(**options: Any) -> Any:
+        handle = start_suite(**options)
+        started.append(handle)
+        return handle
+
+    yield start
+    for handle in reversed(started):
+        handle.suite.stop()
+
+
+@pytest.fixture
+def cableloop_suite(request: pytest.FixtureRequest, cableloop_suite_factory: Callable[..., Any]) -> Any:
+    marker = request.node.get_closest_marker("cableloop")
+    options = dict(marker.kwargs) if marker else {}
+    return cableloop_suite_factory(**options)

@@ -25,6 +25,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
@@ -100,12 +101,15 @@ class Suite:
             self.domain_id = allocate_domain_id()
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = (EventsExecutor if os.environ.get("CABLELOOP_EXECUTOR", "events") == "events" else SingleThreadedExecutor)(context=self.context)
         try:
             for kind in ("driver", "kinematics", "monitor", "recorder"):  # driver first: it owns the clock
                 if kind in self.config.nodes:
                     self.nodes[kind] = self._make(kind)
-                    self.executor.add_node(self.nodes[kind])
+                    if kind != "recorder":
+                        self.executor.add_node(self.nodes[kind])
+            if "recorder" in self.nodes:
+                self._start_recorder(self.nodes["recorder"])
         except Exception:
             self.stop()
             raise
@@ -142,6 +146,38 @@ class Suite:
         cls = {"kinematics": KinematicsNode, "driver": DriverNode, "monitor": MonitorNode}[kind]
         return cls(mechanism=self.mech, **self._node_kwargs(kind))
 
+    def _start_recorder(self, recorder: Node) -> None:
+        """The recorder spins on its own executor and thread, so recording never slows the suite
+        (and its raw subscriptions need the classic executor)."""
+        self._rec_executor = SingleThreadedExecutor(context=self.context)
+        self._rec_executor.add_node(recorder)
+        self._rec_stop = threading.Event()
+
+        def spin() -> None:
+            while not self._rec_stop.is_set():
+                try:
+                    self._rec_executor.spin_once(timeout_sec=0.01)
+                except ExternalShutdownException:
+                    break
+                except Exception:  # noqa: BLE001 - context torn down under us at exit
+                    if not self.context or not self.context.ok():
+                        break
+                    raise
+        self._rec_thread = threading.Thread(target=spin, name="cableloop-recorder", daemon=True)
+        self._rec_thread.start()
+
+    def _stop_recorder(self) -> None:
+        if getattr(self, "_rec_thread", None) is None:
+            return
+        time.sleep(0.3)  # let the last messages in flight arrive
+        self._rec_stop.set()
+        self._rec_thread.join(timeout=5.0)
+        self._rec_thread = None
+        rec = self.nodes.pop("recorder")
+        self._rec_executor.remove_node(rec)
+        rec.destroy_node()  # closes the bag
+        self._rec_executor.shutdown(timeout_sec=1.0)
+
     def add_node(self, node: Node) -> Node:
         """Spin a node of your own (created with ``context=suite.context``) with the suite."""
         if self.executor is None:
@@ -157,7 +193,8 @@ class Suite:
             self._thread.join(timeout=5.0)
             self._thread = None
         if self.executor is not None and "recorder" in self.nodes:
-            self._drain(0.2)
+            self._drain(0.05)
+        self._stop_recorder()
         for node in [*self.extra_nodes, *reversed(list(self.nodes.values()))]:
             try:
                 if self.executor is not None:

@@ -35,6 +35,7 @@ class Field:
     required: bool = True
     default: Any = None
     length: int | None = None  # for list fields: exact length (None: any)
+    items: type = float  # for list fields: float (possibly nested lists of numbers) or str
 
 
 def positive(doc: str, **kw: Any) -> Field:
@@ -198,7 +199,7 @@ def _coerce(value: Any, spec: Field, where: str) -> Any:
             raise ConfigError(f"{where}: expected a list, got {value!r}")
         if spec.length is not None and len(value) != spec.length:
             raise ConfigError(f"{where}: expected a list of {spec.length} items, got {len(value)}")
-        value = _numeric_tree(value, where)
+        value = _string_list(value, where) if spec.items is str else _numeric_tree(value, where)
     if spec.check is not None and not spec.check(value):
         raise ConfigError(f"{where}: must be {spec.rule}, got {value!r}")
     return value
@@ -209,12 +210,17 @@ def _numeric_tree(value: Any, where: str) -> Any:
     if isinstance(value, list):
         return [_numeric_tree(v, where) for v in value]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        if isinstance(value, str):
-            return value
         raise ConfigError(f"{where}: expected numbers, got {value!r}")
     if not math.isfinite(float(value)):
         raise ConfigError(f"{where}: must be finite, got {value!r}")
     return float(value)
+
+
+def _string_list(value: list, where: str) -> list[str]:
+    bad = [v for v in value if not isinstance(v, str)]
+    if bad:
+        raise ConfigError(f"{where}: expected a list of strings, got {bad[0]!r}")
+    return list(value)
 
 
 def merge_schema(*schemas: Schema) -> dict[str, dict[str, Field]]:

@@ -154,15 +154,15 @@ class HarmonicSolution:
         return np.angle(self.force_phasor)
 
     def _at(self, Z: np.ndarray, t: Any) -> np.ndarray:
-        """Im(Z e^{iwt}): shape omega + Z's own axes + (T,)."""
+        """Im(Z e^{iwt}): shape omega + (T,) + Z's own axes (names last, as everywhere)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         w = np.asarray(self.omega, dtype=float)
         extra = Z.ndim - w.ndim
-        e = np.exp(1j * w[..., None] * t).reshape(w.shape + (1,) * extra + t.shape)
-        return np.imag(Z[..., None] * e)
+        e = np.exp(1j * w[..., None] * t).reshape(w.shape + t.shape + (1,) * extra)
+        return np.imag(np.expand_dims(Z, w.ndim) * e)
 
     def displacements(self, t: Any) -> np.ndarray:
-        """Body displacements at times t, (..., 5, T)."""
+        """Body displacements at times t, (..., T, 5)."""
         return self._at(self.phasors, t)
 
     def end_effector(self, t: Any) -> np.ndarray:
@@ -170,12 +170,12 @@ class HarmonicSolution:
         return self._at(np.full(np.shape(self.omega), self.amplitude + 0j), t)
 
     def actuator_force(self, t: Any) -> np.ndarray:
-        """f_a2(t), N (Figs. 7.7/7.9 up to the sign printed in 7.83)."""
+        """f_a2(t), N, (..., T) (Figs. 7.7/7.9 up to the sign printed in 7.83)."""
         return self._at(self.force_phasor, t)
 
     def tensions(self, t: Any) -> np.ndarray:
-        """Cable tensions (preload + increment) at times t, (..., 7, T)."""
-        return self.preloads[:, None] + self._at(self.tension_phasors, t)
+        """Cable tensions (preload + increment) at times t, (..., T, 7)."""
+        return self.preloads + self._at(self.tension_phasors, t)
 
 
 @dataclass(frozen=True)
