@@ -77,12 +77,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         kin = suite["kinematics"]
         speed = 0.6 * kin.limits.max_velocity
-        schedule = goal_sources.schedule(mech, args.goals, speed)
-        feeder = GoalFeeder(schedule, timer=(mode != "lockstep"), context=suite.context)
-        probe = Probe(context=suite.context)
+        source = goal_sources.make_source(mech, args.goals, speed)
+        feeder = GoalFeeder(source, mech.dof, timer=(mode != "lockstep"), context=suite.context)
+        from .probe import SUMMARY
+        probe = Probe(context=suite.context, watch=SUMMARY)
         suite.add_node(feeder)
         suite.add_node(probe)
-        duration = args.duration if args.duration is not None else (feeder.end_ns * 1e-9 + 2.0 if schedule else 10.0)
+        duration = args.duration if args.duration is not None else (feeder.end_s + 2.0 if feeder.end_s else 10.0)
         print(f"cableloop run: {mech.name}, goals {args.goals}, {duration:.1f} s of simulation, mode {mode}, "
               f"domain {suite.domain_id}" + ("" if args.no_bag else f", recording to {suite.bag_path}"), flush=True)
         install_signal_handlers(suite)
@@ -98,10 +99,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         statuses = {name: probe.status(name)[0] for name in sorted(probe.statuses) if name.startswith("cableloop_monitor")}
         data = RunData.from_probe(probe, mech)
         summary = summarise(data, mech, threshold, statuses)
-        figure = args.figure or str(Path(args.bag if not args.no_bag else ".") /
-                                    ((suite.bag_path.name if suite.bag_path else "run") + "_summary.png"))
-        if suite.bag_path is not None and not args.figure:
-            figure = str(suite.bag_path / "summary.png")
+        figure = args.figure or str(suite.bag_path / "summary.png" if suite.bag_path else Path(args.bag) / "run_summary.png")
         summary.figure = write_figure(data, mech, threshold, figure, f"{mech.name}: goals {args.goals}")
         bag = suite.bag_path
     finally:

@@ -17,18 +17,56 @@ def inscribed_size(mech: Mechanism) -> float:
     return float(np.min(-mech.footprint.offsets / np.linalg.norm(mech.footprint.normals, axis=1)))
 
 
-def circle(mech: Mechanism, speed: float, fraction: float = 0.5, laps: int = 2, rate: float = 25.0,
-           start: float = 0.5) -> list[tuple[float, np.ndarray]]:
-    """Waypoints round a circle of radius ``fraction`` x the inscribed radius, at ``speed`` m/s
-    (first a move to its start point), in the xy plane."""
-    r = fraction * inscribed_size(mech)
-    period = 2 * np.pi * r / speed
-    ts = np.arange(0.0, laps * period, 1.0 / rate)
-    out = [(0.0, _xy(mech, r, 0.0))]
-    lead = start + 1.5 * r / speed  # time to reach the circle from home
-    out += [(lead + t, _xy(mech, r * np.cos(2 * np.pi * t / period), r * np.sin(2 * np.pi * t / period))) for t in ts]
-    out.append((lead + laps * period, _xy(mech, r, 0.0)))
-    return out
+class CircleSource:
+    """A circle of radius ``fraction`` x the inscribed radius, traced at ``speed``: first a goal at
+    its start point, then velocity commands (``/cableloop/goal_twist``) along the tangent with a
+    proportional correction towards the circle, so the reference moves smoothly instead of
+    stopping at waypoints; at the end, a last goal back at the start point."""
+
+    def __init__(self, mech: Mechanism, speed: float, fraction: float = 0.5, laps: float = 2.0,
+                 gain: float = 5.0, rate: float = 250.0):
+        self.mech, self.speed, self.gain, self.period = mech, float(speed), float(gain), 1.0 / rate
+        self.radius = fraction * inscribed_size(mech)
+        self.omega = self.speed / self.radius
+        self.start_point = _xy(mech, self.radius, 0.0)
+        self.t_start = 0.5 + 1.5 * self.radius / self.speed  # time to reach the start point
+        self.t_stop = self.t_start + laps * 2 * np.pi / self.omega
+        self.end = self.t_stop + 0.2
+        self._sent_start = self._sent_end = False
+        self._last = -np.inf
+
+    def poll(self, t: float, target: np.ndarray | None) -> list[tuple[str, np.ndarray]]:
+        out: list[tuple[str, np.ndarray]] = []
+        if not self._sent_start:
+            self._sent_start = True
+            out.append(("goal", self.start_point.copy()))
+        if self.t_start <= t < self.t_stop and target is not None and t - self._last >= self.period - 1e-9:
+            self._last = t
+            th = self.omega * (t - self.t_start)
+            on_circle = _xy(self.mech, self.radius * np.cos(th), self.radius * np.sin(th))
+            tangent = np.zeros(self.mech.dof)
+            tangent[:2] = self.speed * np.array([-np.sin(th), np.cos(th)])
+            out.append(("twist", tangent + self.gain * (on_circle - target)))
+        if t >= self.t_stop and not self._sent_end:
+            self._sent_end = True
+            out.append(("goal", self.start_point.copy()))
+        return out
+
+
+class ScheduleSource:
+    """Goals at given times: (t, goal) pairs, each published once when due."""
+
+    def __init__(self, schedule: list[tuple[float, np.ndarray]]):
+        self.schedule = schedule
+        self.next = 0
+        self.end = schedule[-1][0] if schedule else 0.0
+
+    def poll(self, t: float, target: np.ndarray | None) -> list[tuple[str, np.ndarray]]:
+        out = []
+        while self.next < len(self.schedule) and self.schedule[self.next][0] <= t + 1e-12:
+            out.append(("goal", np.asarray(self.schedule[self.next][1], float)))
+            self.next += 1
+        return out
 
 
 def square(mech: Mechanism, speed: float, fraction: float = 0.6, dwell: float = 0.5) -> list[tuple[float, np.ndarray]]:
@@ -79,14 +117,14 @@ def _xy(mech: Mechanism, x: float, y: float) -> np.ndarray:
     return p
 
 
-def schedule(mech: Mechanism, source: str, speed: float) -> list[tuple[float, np.ndarray]]:
-    """The goal schedule of a named source or a CSV path."""
+def make_source(mech: Mechanism, source: str, speed: float):
+    """The goal source of ``cableloop run --goals``: ``circle``, ``square``, ``none`` or a CSV path."""
     if source == "circle":
-        return circle(mech, speed)
+        return CircleSource(mech, speed)
     if source == "square":
-        return square(mech, speed)
+        return ScheduleSource(square(mech, speed))
     if source == "none":
-        return []
+        return ScheduleSource([])
     if source.endswith(".csv") or Path(source).is_file():
-        return from_csv(mech, source)
+        return ScheduleSource(from_csv(mech, source))
     raise InputError(f"unknown goal source {source!r}: use circle, square, none or a CSV file")

@@ -30,8 +30,10 @@ DEFAULTS = {
     "out_of_workspace": "reject",  # or "clamp"
     "teleop_timeout": 0.1,  # s
     "frame_id": "world",
-    "timers": True,  # False: the suite calls cycle() itself (lock-step)
+    "cycle_source": "state",  # state: a cycle each time the driver's joint states cross a period
+    # boundary of their stamps; timer: a timer on the node clock; external: the suite calls cycle()
 }
+CYCLE_SOURCES = ("state", "timer", "external")
 
 
 class KinematicsNode(CableloopNode):
@@ -50,6 +52,8 @@ class KinematicsNode(CableloopNode):
         self.inputs_received = 0
         self.cycles = 0
         self._last_t: float | None = None
+        self._last_stamp: int | None = None
+        self.last_goal_cycle_ns: int | None = None
         T = topics
         self._pub_target = self.create_publisher(T.TARGET.msg_class, T.TARGET.name, T.TARGET.qos)
         self._pub_set = self.create_publisher(T.SLIDER_SETPOINTS.msg_class, T.SLIDER_SETPOINTS.name, T.SLIDER_SETPOINTS.qos)
@@ -57,8 +61,17 @@ class KinematicsNode(CableloopNode):
         self._pub_spr = self.create_publisher(T.SPRING_ESTIMATES.msg_class, T.SPRING_ESTIMATES.name, T.SPRING_ESTIMATES.qos)
         for t, cb in ((T.GOAL, self._on_goal), (T.GOAL_TWIST, self._on_twist), (T.PAYLOAD_WRENCH, self._on_payload)):
             self.create_subscription(t.msg_class, t.name, cb, t.qos)
-        if self.params["timers"]:
+        source = self.params["cycle_source"]
+        if source not in CYCLE_SOURCES:
+            raise ValueError(f"cableloop_kinematics: cycle_source must be one of {CYCLE_SOURCES}, got {source!r}")
+        self._period_ns = int(round(self.period * 1e9))
+        self._next_ns: int | None = None
+        if source == "timer":
             self.create_timer(self.period, self.cycle)
+        elif source == "state":
+            # Timers on simulation time fire irregularly when /clock jumps (and /clock is best
+            # effort); the driver's reliable state stream keeps the cycles on its time grid.
+            self.create_subscription(T.JOINT_STATES.msg_class, T.JOINT_STATES.name, self._on_state, T.JOINT_STATES.qos)
         self.last_setpoint = None
 
     # -- inputs: validated on arrival, applied at the next cycle ---------------------
@@ -71,6 +84,11 @@ class KinematicsNode(CableloopNode):
             self.report("goal", "ERROR", f"goal rejected: {exc}; holding {self._here()}")
             return
         self._pending.append(("goal", goal))
+        if self.params["cycle_source"] != "external":
+            # answer at once (an extra cycle off the grid) rather than at the next grid cycle:
+            # goal-to-set-point latency is then the planning time, not up to a whole period
+            self.cycle()
+            self.last_goal_cycle_ns = self._last_stamp
 
     @guarded
     def _on_twist(self, msg) -> None:
@@ -115,11 +133,23 @@ class KinematicsNode(CableloopNode):
                 level = "OK" if res.accepted and not res.clamped else "WARN"
                 self.report("goal", level, res.message if res.accepted else f"{res.message}; holding {self._here()}", values)
 
+    def _on_state(self, msg) -> None:
+        now = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self._next_ns is None:
+            self._next_ns = now - now % self._period_ns
+        if now >= self._next_ns:
+            due = now - (now - self._next_ns) % self._period_ns  # the latest boundary reached
+            self._next_ns = due + self._period_ns
+            self.cycle(now_ns=due)
+
     # -- cycle ----------------------------------------------------------------------
     @guarded
     def cycle(self, now_ns: int | None = None) -> None:
         """Apply pending inputs, advance the reference, publish target, set-points and estimates."""
         stamp = self.stamp_ns() if now_ns is None else int(now_ns)
+        if self._last_stamp is not None and stamp < self._last_stamp:
+            stamp = self._last_stamp  # never publish back in time (an off-grid cycle ran ahead)
+        self._last_stamp = stamp
         t = stamp * 1e-9
         dt = self.period if self._last_t is None or t <= self._last_t else t - self._last_t
         self._last_t = t

@@ -22,11 +22,13 @@ from .node_base import CableloopNode, guarded
 
 DEFAULTS = {
     "rate": 10.0,  # Hz, wall clock
-    "slack_threshold": -1.0,  # N; negative: the mechanism's min_tension
+    "slack_threshold": -1.0,  # N; negative: half the mechanism's min_tension (the floor the
+    # kinematics node keeps every cable at), so servo and stretch errors do not read as slack
     "slack_debounce": 0.01,  # s of simulation time
     "tracking_warn": 0.005,  # m
     "tracking_error": 0.02,  # m
     "driver_timeout": 0.5,  # s of wall-clock time
+    "workspace_period": 0.02,  # s of simulation time between workspace checks of the measured pose
 }
 
 
@@ -35,7 +37,7 @@ class MonitorNode(CableloopNode):
         super().__init__("cableloop_monitor", **kwargs)
         p = self.params = self.declare(DEFAULTS)
         m = self.mech
-        threshold = m.config["min_tension"] if p["slack_threshold"] < 0 else p["slack_threshold"]
+        threshold = 0.5 * m.config["min_tension"] if p["slack_threshold"] < 0 else p["slack_threshold"]
         self.slack = SlackCheck(m.cable_names, threshold, p["slack_debounce"])
         self.workspace = WorkspaceCheck(m, 0.0)
         self.tracking = TrackingCheck(p["tracking_warn"], p["tracking_error"])
@@ -44,6 +46,7 @@ class MonitorNode(CableloopNode):
             CABLE_SLACK: self.slack.status(0.0), WORKSPACE: self.workspace.status(),
             TRACKING: self.tracking.status(), DRIVER: self.liveness.status(time.monotonic())}
         self._published_levels: dict[str, str] = {}
+        self._last_workspace_ns = -(1 << 62)
         self.last_state_ns = -1  # stamp of the latest measured tensions (lock-step waits on it)
         T = topics
         subs = ((T.CABLE_TENSIONS, self._on_tensions), (T.EE_POSITION, self._on_position),
@@ -69,7 +72,10 @@ class MonitorNode(CableloopNode):
     def _on_position(self, msg) -> None:
         self.liveness.beat(time.monotonic())
         p = point_array(msg, self.mech.dof, frame_ids=None)
-        self._set(WORKSPACE, self.workspace.update(p))
+        stamp = time_ns(msg.header.stamp)
+        if stamp - self._last_workspace_ns >= self.params["workspace_period"] * 1e9 - 1:
+            self._last_workspace_ns = stamp  # the statics check costs ~1 ms: not at every sample
+            self._set(WORKSPACE, self.workspace.update(p))
         self._set(TRACKING, self.tracking.update(measured=p))
 
     @guarded

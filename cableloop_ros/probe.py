@@ -13,6 +13,8 @@ from msgs_py import topics
 from msgs_py.convert import point_stamped, twist_stamped, wrench_stamped
 from msgs_py.diagnostics import level_name
 
+#: What the run summary needs (a lighter probe for real-time runs).
+SUMMARY = (topics.TARGET, topics.EE_POSITION, topics.CABLE_TENSIONS, topics.DIAGNOSTICS)
 WATCHED = (topics.TARGET, topics.SLIDER_SETPOINTS, topics.TENSION_ESTIMATES, topics.SPRING_ESTIMATES,
            topics.JOINT_STATES, topics.CABLE_TENSIONS, topics.EE_POSITION, topics.MARKERS,
            topics.DIAGNOSTICS, topics.CLOCK, topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH,
@@ -22,7 +24,8 @@ WATCHED = (topics.TARGET, topics.SLIDER_SETPOINTS, topics.TENSION_ESTIMATES, top
 class Probe(Node):
     """Keeps the latest message of each topic, a bounded history, and the latest status by name."""
 
-    def __init__(self, name: str = "cableloop_probe", history: int = 100_000, **kwargs: Any):
+    def __init__(self, name: str = "cableloop_probe", history: int = 100_000, watch: Iterable[Any] = WATCHED,
+                 **kwargs: Any):
         super().__init__(name, **kwargs)
         self._lock = threading.Lock()
         self.latest: dict[str, Any] = {}
@@ -31,7 +34,7 @@ class Probe(Node):
         self.statuses: dict[str, Any] = {}
         self.status_log: list[tuple[int, str, str, str]] = []  # (stamp ns, name, level, message)
         self._listeners: list[Callable[[str, Any], None]] = []
-        for t in WATCHED:
+        for t in watch:
             self.create_subscription(t.msg_class, t.name, lambda msg, name=t.name: self._on(name, msg), t.qos)
         pub = lambda t: self.create_publisher(t.msg_class, t.name, t.qos)  # noqa: E731
         self._pubs = {t.name: pub(t) for t in (topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH,

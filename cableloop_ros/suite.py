@@ -84,6 +84,7 @@ class Suite:
         self._hooks: list[Callable[[int], None]] = []
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        self.recorder: Any = None  # a RecorderProcess when "recorder" is among the nodes
         self.mech = load_mechanism(self.config.mechanism, **dict(self.config.overrides))
 
     # -- life cycle -----------------------------------------------------------------
@@ -101,15 +102,18 @@ class Suite:
             self.domain_id = allocate_domain_id()
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
-        self.executor = (EventsExecutor if os.environ.get("CABLELOOP_EXECUTOR", "events") == "events" else SingleThreadedExecutor)(context=self.context)
+        # rclpy's C++ events executor: several times faster than the Python one for this traffic
+        use_events = os.environ.get("CABLELOOP_EXECUTOR", "events") == "events"
+        self.executor = (EventsExecutor if use_events else SingleThreadedExecutor)(context=self.context)
         try:
-            for kind in ("driver", "kinematics", "monitor", "recorder"):  # driver first: it owns the clock
+            if "recorder" in self.config.nodes:
+                self._start_recorder()
+            for kind in ("driver", "kinematics", "monitor"):  # driver first: it owns the clock
                 if kind in self.config.nodes:
                     self.nodes[kind] = self._make(kind)
-                    if kind != "recorder":
-                        self.executor.add_node(self.nodes[kind])
-            if "recorder" in self.nodes:
-                self._start_recorder(self.nodes["recorder"])
+                    self.executor.add_node(self.nodes[kind])
+            if self.recorder is not None:
+                self._wait_for_recorder()
         except Exception:
             self.stop()
             raise
@@ -123,7 +127,7 @@ class Suite:
         if kind == "driver":
             params["mode"] = cfg.mode
         if kind == "kinematics" and cfg.mode == "lockstep":
-            params["timers"] = False
+            params["cycle_source"] = "external"
         params.update(cfg.parameters.get(kind, {}))
         kwargs: dict[str, Any] = {"context": self.context,
                                   "parameter_overrides": [Parameter(k, value=v) for k, v in params.items()]}
@@ -132,51 +136,39 @@ class Suite:
         return kwargs
 
     def _make(self, kind: str) -> Node:
-        if kind == "recorder":
-            from .bag.recorder import Recorder
-            meta = {"mechanism": self.mech.name, "mechanism_config": self.mech.config.to_dict(),
-                    "parameters": {k: dict(v) for k, v in self.config.parameters.items()},
-                    "overrides": dict(self.config.overrides), "mode": self.config.mode,
-                    "params_file": Path(self.config.params_file).read_text() if self.config.params_file else "",
-                    **dict(self.config.metadata)}
-            return Recorder(self.config.bag_dir or "bags", self.config.run_id, meta, context=self.context)
         from .driver_node import DriverNode
         from .kinematics_node import KinematicsNode
         from .monitor_node import MonitorNode
         cls = {"kinematics": KinematicsNode, "driver": DriverNode, "monitor": MonitorNode}[kind]
         return cls(mechanism=self.mech, **self._node_kwargs(kind))
 
-    def _start_recorder(self, recorder: Node) -> None:
-        """The recorder spins on its own executor and thread, so recording never slows the suite
-        (and its raw subscriptions need the classic executor)."""
-        self._rec_executor = SingleThreadedExecutor(context=self.context)
-        self._rec_executor.add_node(recorder)
-        self._rec_stop = threading.Event()
+    def _start_recorder(self) -> None:
+        """The recorder runs in its own process (same domain), so recording never slows the
+        suite; it is started first so that it hears the first message."""
+        from .recorder_process import RecorderProcess
+        cfg = self.config
+        meta = {"mechanism": self.mech.name, "mechanism_config": self.mech.config.to_dict(),
+                "parameters": {k: dict(v) for k, v in cfg.parameters.items()},
+                "overrides": dict(cfg.overrides), "mode": cfg.mode,
+                "params_file": Path(cfg.params_file).read_text() if cfg.params_file else "",
+                **dict(cfg.metadata)}
+        self.recorder = RecorderProcess(self.domain_id, cfg.bag_dir or "bags", cfg.run_id, meta).start()
 
-        def spin() -> None:
-            while not self._rec_stop.is_set():
-                try:
-                    self._rec_executor.spin_once(timeout_sec=0.01)
-                except ExternalShutdownException:
-                    break
-                except Exception:  # noqa: BLE001 - context torn down under us at exit
-                    if not self.context or not self.context.ok():
-                        break
-                    raise
-        self._rec_thread = threading.Thread(target=spin, name="cableloop-recorder", daemon=True)
-        self._rec_thread.start()
-
-    def _stop_recorder(self) -> None:
-        if getattr(self, "_rec_thread", None) is None:
+    def _wait_for_recorder(self, timeout: float = 10.0) -> None:
+        """Until the recorder's subscriptions are matched by the suite's publishers."""
+        from msgs_py import topics
+        probe = next(iter(self.nodes.values()), None)
+        if probe is None:
             return
-        time.sleep(0.3)  # let the last messages in flight arrive
-        self._rec_stop.set()
-        self._rec_thread.join(timeout=5.0)
-        self._rec_thread = None
-        rec = self.nodes.pop("recorder")
-        self._rec_executor.remove_node(rec)
-        rec.destroy_node()  # closes the bag
-        self._rec_executor.shutdown(timeout_sec=1.0)
+        deadline = time.monotonic() + timeout
+        wanted = [t.name for t in (topics.JOINT_STATES, topics.SLIDER_SETPOINTS, topics.DIAGNOSTICS)]
+        while time.monotonic() < deadline:
+            if all(any(i.node_name == "cableloop_recorder" for i in probe.get_subscriptions_info_by_topic(n))
+                   for n in wanted):
+                self._drain(0.05)  # discovery seen: give the matching a moment
+                return
+            self._drain(0.02)
+        raise SuiteError(f"the recorder did not join domain {self.domain_id} within {timeout:g} s")
 
     def add_node(self, node: Node) -> Node:
         """Spin a node of your own (created with ``context=suite.context``) with the suite."""
@@ -192,9 +184,8 @@ class Suite:
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
-        if self.executor is not None and "recorder" in self.nodes:
+        if self.executor is not None and self.recorder is not None:
             self._drain(0.05)
-        self._stop_recorder()
         for node in [*self.extra_nodes, *reversed(list(self.nodes.values()))]:
             try:
                 if self.executor is not None:
@@ -212,6 +203,8 @@ class Suite:
             except Exception:  # noqa: BLE001 - already shut down (e.g. by a signal)
                 pass
             self.context = None
+        if self.recorder is not None:
+            self.recorder_stats = self.recorder.stop()  # after the nodes: nothing more to hear
 
     # -- accessors ------------------------------------------------------------------
     def __getitem__(self, kind: str) -> Node:
@@ -226,8 +219,7 @@ class Suite:
 
     @property
     def bag_path(self) -> Path | None:
-        rec = self.nodes.get("recorder")
-        return None if rec is None else Path(rec.bag_path)
+        return None if self.recorder is None else self.recorder.bag_path
 
     # -- spinning -------------------------------------------------------------------
     def spin_once(self, timeout: float = 0.0) -> None:

@@ -67,7 +67,8 @@ COMMON_SCHEMA: dict[str, dict[str, Field]] = {
         "actuator_mass": nonnegative("m_m, moving mass of each actuator (slider/winch), kg"),
     },
     "cables": {
-        "min_tension": nonnegative("f_min, the smallest tension a cable is kept at (slack threshold), N"),
+        "min_tension": nonnegative("f_min, the smallest tension the controller keeps in every cable, N "
+                                   "(the monitor calls a cable slack below half of it by default)"),
         "max_tension": positive("f_max, the cable rating, N"),
         "cable_stiffness": positive("EA, axial stiffness of the cable, N (stiffness of a span = EA/L)"),
         "cable_damping": nonnegative("axial damping per unit strain rate, N s (damping of a span = c/L)"),

@@ -89,7 +89,7 @@ class Limits:
     max_velocity: float = 0.2
     max_acceleration: float = 1.0
     f_min: float = 0.0
-    samples: int = 48  # poses checked along each candidate path
+    samples: int = 32  # poses checked along each candidate path
 
     def __post_init__(self) -> None:
         self.max_velocity = finite_scalar(self.max_velocity, "max_velocity", minimum=1e-9)
@@ -120,46 +120,58 @@ def plan_move(mech: Mechanism, p0, v0, a0, goal, limits: Limits, t0: float = 0.0
     speed = float(np.linalg.norm(v0))
     if dist < 1e-12 and speed < 1e-12 and np.linalg.norm(a0) < 1e-12:
         return Move(t0, 0.0, quintic(p0, v0, a0, goal, 1.0) * np.array([1, 0, 0, 0, 0, 0])[:, None], goal)
-    # Lower bound on T from the rest-to-rest quintic's peaks (15/8 d/T, 5.77 d/T^2), then a sweep.
+    # Lower bound on T from the rest-to-rest quintic's peaks (15/8 d/T, 5.77 d/T^2); then the
+    # shortest admissible T on a geometric grid, evaluated in batches of candidates at once.
     T_lo = max(1.875 * dist / limits.max_velocity, np.sqrt(5.7735 * dist / limits.max_acceleration),
                speed / limits.max_acceleration, 1e-3)
-    grid = T_lo * np.geomspace(1.0, 64.0, 25)
     tau = np.linspace(0.0, 1.0, limits.samples)
-    best = None
-    for k, T in enumerate(grid):
-        if _admissible(mech, p0, v0, a0, goal, T, tau, f, limits):
-            best = k
-            break
-    if best is None:
-        bad = _first_bad(mech, p0, v0, a0, goal, grid[-1], tau, f, limits)
-        return Rejection(f"no admissible path to {_fmt(goal)}: " + explain(mech, bad, f, limits.f_min).message
-                         if bad is not None else f"no admissible path to {_fmt(goal)} within the limits",
-                         bad, explain(mech, bad, f, limits.f_min).slack_cables if bad is not None else ())
-    hi = grid[best]
-    lo = grid[best - 1] if best > 0 else hi / 1.2
-    for _ in range(8):  # refine towards the shortest admissible duration
-        mid = 0.5 * (lo + hi)
-        if _admissible(mech, p0, v0, a0, goal, mid, tau, f, limits):
-            hi = mid
-        else:
-            lo = mid
-    return Move(t0, float(hi), quintic(p0, v0, a0, goal, hi), goal)
+    for lo_factor in (1.0, 2.0, 4.0, 8.0, 16.0, 32.0):  # up to 64 T_lo
+        grid = T_lo * lo_factor * np.geomspace(1.0, 2.0, 13)[:-1]  # 6 % steps
+        ok = _admissible_batch(mech, p0, v0, a0, goal, grid, tau, f, limits)
+        if ok.any():
+            T = float(grid[int(np.argmax(ok))])
+            return Move(t0, T, quintic(p0, v0, a0, goal, T), goal)
+    bad = _first_bad(mech, p0, v0, a0, goal, T_lo * 64, tau, f, limits)
+    if bad is None:
+        return Rejection(f"no admissible path to {_fmt(goal)} within the limits")
+    why = explain(mech, bad, f, limits.f_min)
+    return Rejection(f"no admissible path to {_fmt(goal)}: {why.message}", bad, why.slack_cables)
+
+
+def _admissible_batch(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits) -> np.ndarray:
+    """Which durations Ts give an admissible path (limits, footprint, workspace, taut cables)."""
+    P, V, A = _samples_batch(p0, v0, a0, goal, np.asarray(Ts, float), tau)  # (k, s, dof)
+    k, s, d = P.shape
+    ok = (np.linalg.norm(V, axis=2).max(axis=1) <= limits.max_velocity * (1 + 1e-9) + np.linalg.norm(v0))
+    ok &= (np.linalg.norm(A, axis=2).max(axis=1) <= limits.max_acceleration * (1 + 1e-9) + np.linalg.norm(a0))
+    inside = mech.footprint.contains(P.reshape(-1, d)).reshape(k, s).all(axis=1)
+    ok &= inside
+    if ok.any():
+        sel = np.repeat(ok, s)
+        good = _path_ok(mech, P.reshape(-1, d)[sel], V.reshape(-1, d)[sel], A.reshape(-1, d)[sel], f, limits)
+        ok[ok] = good.reshape(-1, s).all(axis=1)
+    return ok
+
+
+def _samples_batch(p0, v0, a0, goal, Ts: np.ndarray, tau: np.ndarray):
+    """(p, v, a) of the quintics of durations Ts at fractions tau of each, (k, s, dof) each."""
+    T = Ts[:, None]
+    h = goal - p0
+    c = np.empty((len(Ts), 6, len(p0)))
+    c[:, 0], c[:, 1], c[:, 2] = p0, v0, a0 / 2
+    c[:, 3] = (20 * h - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)
+    c[:, 4] = (-30 * h + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)
+    c[:, 5] = (12 * h - 6 * v0 * T - a0 * T**2) / (2 * T**5)
+    t = Ts[:, None] * tau[None, :]  # (k, s)
+    pw = t[..., None] ** np.arange(6)  # (k, s, 6): t^0 .. t^5
+    dp = np.arange(6) * np.concatenate([np.zeros_like(t)[..., None], pw[..., :5]], axis=-1)
+    ddp = np.arange(6) * (np.arange(6) - 1) * np.concatenate([np.zeros_like(t)[..., None].repeat(2, -1), pw[..., :4]], axis=-1)
+    return (np.einsum("ksj,kjd->ksd", pw, c), np.einsum("ksj,kjd->ksd", dp, c), np.einsum("ksj,kjd->ksd", ddp, c))
 
 
 def _samples(p0, v0, a0, goal, T, tau):
     move = Move(0.0, T, quintic(p0, v0, a0, goal, T), goal)
     return move.sample(tau * T)
-
-
-def _admissible(mech, p0, v0, a0, goal, T, tau, f, limits) -> bool:
-    P, V, A = _samples(p0, v0, a0, goal, T, tau)
-    if np.linalg.norm(V, axis=1).max() > limits.max_velocity * (1 + 1e-9) + np.linalg.norm(v0):
-        return False
-    if np.linalg.norm(A, axis=1).max() > limits.max_acceleration * (1 + 1e-9) + np.linalg.norm(a0):
-        return False
-    if not np.all(mech.footprint.contains(P)):
-        return False
-    return bool(np.all(_path_ok(mech, P, V, A, f, limits)))
 
 
 def _first_bad(mech, p0, v0, a0, goal, T, tau, f, limits) -> np.ndarray | None:

@@ -339,6 +339,13 @@ class DecoupledSlider(Mechanism):
         S = np.stack([np.stack([x, h], 1), np.stack([x, -h], 1), np.stack([w, y], 1), np.stack([-w, y], 1)], axis=1)
         return unbatch(S, single)
 
+    #: cable indices (role order of ``cable_names``) of the P-slider cables x_ps3, x_ps4, y_ps1, y_ps2
+    span_cables = np.array([5, 6, 12, 13])
+
+    def _span_anchors(self, p: np.ndarray) -> np.ndarray:
+        """The free spans drawn for this mechanism: P -> S3, S4 (x assist) and P -> S1, S2 (y)."""
+        return self.slider_positions(p)[[2, 3, 0, 1]]
+
     # -- statics, dynamics (7.12)-(7.13), (7.40)-(7.60) --------------------------------
     def _axis_forces(self, A: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, None]:
         tx, fx = self.axes[0].rigid(A[:, 0], F[:, 0])

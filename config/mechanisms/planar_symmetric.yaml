@@ -15,7 +15,7 @@ masses:
   actuator_mass: 0.05     # m_m, slider, kg
   carriage_mass: 0.005    # spring carriage D_i with pulleys C_i, J_i, kg
 cables:
-  min_tension: 1.0        # f_min: below this a cable counts as slack, N
+  min_tension: 1.0        # f_min kept in every cable by the controller (slack alarm at half), N
   max_tension: 100.0      # cable rating, N
   cable_stiffness: 2.0e4  # EA, N (1 mm Dyneema-like line)
   cable_damping: 50.0     # axial damping per unit strain rate, N s

@@ -14,6 +14,7 @@ cableloop_kinematics:
     out_of_workspace: reject    # reject | clamp (to the workspace boundary)
     teleop_timeout: 0.1         # s without /cableloop/goal_twist before teleop stops
     frame_id: world
+    cycle_source: state         # state (on the driver's joint-state stamps) | timer | external (the suite)
 
 cableloop_driver:
   ros__parameters:
@@ -25,8 +26,9 @@ cableloop_driver:
 cableloop_monitor:
   ros__parameters:
     rate: 10.0                  # Hz, wall clock
-    slack_threshold: -1.0       # N; negative = the mechanism's min_tension
+    slack_threshold: -1.0       # N; negative = half the mechanism's min_tension
     slack_debounce: 0.01        # s of simulation time below the threshold before "slack"
     tracking_warn: 0.005        # m
     tracking_error: 0.02        # m
     driver_timeout: 0.5         # s of wall clock without state -> STALE
+    workspace_period: 0.02      # s of simulation time between workspace checks of the measured pose
