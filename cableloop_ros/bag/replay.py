@@ -1,0 +1,168 @@
+"""Replayer: republish a bag with its recorded timing, in real time or step by step.
+
+Timing follows the log (receive) times. Bag time ``t`` is published at wall time
+``t0 + (t - first) / rate``, where ``first`` is the bag start plus ``start_offset``. The same
+object is driven either by a timer (:meth:`start`, for ``cableloop replay``) or by explicit
+calls (:meth:`publish_until`, :meth:`publish_next`) for lock-step replay and tests.
+Messages are published as the recorded CDR bytes (rclpy's ``publish`` takes ``bytes``), with
+the QoS their publishers offered when recorded. With ``publish_clock`` the recorded ``/clock``
+is replaced by a ``/clock`` carrying the bag time, as ``ros2 bag play --clock`` does.
+"""
+from __future__ import annotations
+
+import time
+from typing import Iterable, Iterator, Mapping, Sequence
+
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rosgraph_msgs.msg import Clock
+
+from cableloop_sim.errors import BagError, InputError
+from msgs_py.convert import time_msg
+from msgs_py.errors import MessageError
+from msgs_py.qos import COMMAND_QOS, parse_offered_qos, replay_qos
+from msgs_py.topics import CLOCK, find_topic, message_class
+
+from .info import TopicInfo, bag_info
+from .reader import BagLike, BagMessage, iter_messages, open_bag
+
+NS_PER_S = 1_000_000_000
+
+
+def parse_remaps(items: Iterable[str]) -> dict[str, str]:
+    """``["FROM:=TO", ...]`` -> ``{FROM: TO}``."""
+    remaps = {}
+    for item in items:
+        source, sep, target = item.partition(":=")
+        if not sep or not source.startswith("/") or not target.startswith("/"):
+            raise InputError(f"remap {item!r} must be /FROM:=/TO")
+        remaps[source] = target
+    return remaps
+
+
+class Replayer:
+    """Republishes the messages of ``bag`` through publishers created on ``node``."""
+
+    def __init__(self, node: Node, bag: BagLike, *, rate: float = 1.0, loop: bool = False,
+                 start_offset: float = 0.0, topics: Sequence[str] | None = None,
+                 remaps: Mapping[str, str] | None = None, publish_clock: bool = False) -> None:
+        if not rate > 0:
+            raise InputError(f"rate must be positive, got {rate!r}")
+        if start_offset < 0:
+            raise InputError(f"start_offset must be >= 0 s, got {start_offset!r}")
+        self.node = node
+        self.bag = open_bag(bag)
+        self.info = bag_info(self.bag)
+        self.rate = float(rate)
+        self.loop = loop
+        self.publish_clock = publish_clock
+        recorded = {t.name: t for t in self.info.topics}
+        wanted = list(recorded) if topics is None else list(topics)
+        missing = [t for t in wanted if t not in recorded]
+        if missing:
+            raise BagError(f"topic(s) {missing} are not in {self.bag.path} "
+                           f"(it has {list(recorded)})")
+        remaps = dict(remaps or {})
+        unknown = [t for t in remaps if t not in recorded]
+        if unknown:
+            raise BagError(f"remap of {unknown}: not in {self.bag.path}")
+        if publish_clock:
+            wanted = [t for t in wanted if t != CLOCK.name]
+        self._topics = set(wanted)
+        self._publishers = {name: self._publisher(recorded[name], remaps.get(name, name))
+                            for name in wanted}
+        self._clock_pub = node.create_publisher(Clock, CLOCK.name, CLOCK.qos) \
+            if publish_clock else None
+        self.first_ns = self.info.start_ns + round(start_offset * NS_PER_S)
+        self.passes = 0  # completed passes over the bag
+        self.published = 0
+        self._messages: Iterator[BagMessage] = iter(())
+        self._next: BagMessage | None = None
+        self._timer = None
+        self._t0 = 0.0
+        if self.info.cut_short:
+            node.get_logger().warning(f"{self.bag.path}: {'; '.join(self.info.problems)}")
+        self._rewind()
+
+    def _publisher(self, entry: TopicInfo, name: str) -> Publisher:
+        """A publisher on ``name`` with the QoS the recorded topic was offered with."""
+        try:
+            cls = message_class(entry.type)
+        except MessageError:
+            raise BagError(f"topic {entry.name}: message type {entry.type!r} is not installed "
+                           "(unknown schema)") from None
+        known = find_topic(entry.name)
+        qos = replay_qos(parse_offered_qos(entry.offered_qos_profiles),
+                         known.qos if known else COMMAND_QOS)
+        return self.node.create_publisher(cls, name, qos)
+
+    # --- stepwise -----------------------------------------------------------------------------
+
+    @property
+    def next_time_ns(self) -> int | None:
+        """Bag (log) time of the next message to publish, None when the bag is exhausted."""
+        return None if self._next is None else self._next.log_time_ns
+
+    @property
+    def done(self) -> bool:
+        """True once every message was published and no loop is asked for."""
+        return self._next is None
+
+    def publish_next(self) -> BagMessage | None:
+        """Publish the next message now; returns it (None when exhausted)."""
+        message = self._next
+        if message is None:
+            return None
+        if self._clock_pub is not None:
+            self._clock_pub.publish(Clock(clock=time_msg(message.log_time_ns)))
+        self._publishers[message.topic].publish(message.data)
+        self.published += 1
+        self._advance()
+        return message
+
+    def publish_until(self, t_bag_ns: int) -> int:
+        """Publish, in order, every remaining message with log time <= ``t_bag_ns``; returns
+        how many. With ``publish_clock`` the bag time is published first."""
+        if self._clock_pub is not None:
+            self._clock_pub.publish(Clock(clock=time_msg(max(t_bag_ns, 0))))
+        count, this_pass = 0, self.passes
+        # one pass at most: after a loop rewind the bag time starts over
+        while self._next is not None and self._next.log_time_ns <= t_bag_ns \
+                and self.passes == this_pass:
+            self._publishers[self._next.topic].publish(self._next.data)
+            self.published += 1
+            count += 1
+            self._advance()
+        return count
+
+    def _rewind(self) -> None:
+        # a bag cut short is played up to its last complete chunk (bag_info says so)
+        self._messages = (m for m in iter_messages(self.bag, self._topics, strict=False)
+                          if m.log_time_ns >= self.first_ns)
+        self._next = next(self._messages, None)
+
+    def _advance(self) -> None:
+        self._next = next(self._messages, None)
+        if self._next is None:
+            self.passes += 1
+            if self.loop:
+                self._rewind()
+                self._t0 = time.monotonic()
+
+    # --- real time ----------------------------------------------------------------------------
+
+    def bag_time_now(self) -> int:
+        """The bag time that corresponds to now (real-time mode)."""
+        return self.first_ns + round((time.monotonic() - self._t0) * self.rate * NS_PER_S)
+
+    def start(self, period: float = 0.002) -> None:
+        """Replay in real time from now, with a timer of ``period`` seconds on the node."""
+        self._t0 = time.monotonic()
+        self._timer = self.node.create_timer(period, lambda: self.publish_until(
+            self.bag_time_now()))
+
+    def stop(self) -> None:
+        """Stop the real-time timer."""
+        if self._timer is not None:
+            self.node.destroy_timer(self._timer)
+            self._timer = None

@@ -1,0 +1,176 @@
+"""Conversions between the library's numpy arrays and the contract's messages, validated.
+
+Every error is a :class:`~msgs_py.errors.MessageError` naming the field. Planar (``dim=2``)
+messages must lie in the plane: a point, force or linear velocity with a non-zero ``z`` is
+rejected rather than silently projected, since it means the sender has the wrong mechanism.
+The angular part of a twist and the torque of a wrench are not used (the end-effector is a
+point); they must still be finite.
+"""
+from __future__ import annotations
+
+from typing import Iterable, NamedTuple, Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import (Point, PointStamped, Twist, TwistStamped, Vector3, Wrench,
+                               WrenchStamped)
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+
+from .errors import MessageError
+
+NS_PER_S = 1_000_000_000
+_INT32 = 2**31
+Stamp = Time | int
+
+
+# --- time -------------------------------------------------------------------------------------
+
+def time_msg(ns: int) -> Time:
+    """builtin_interfaces/Time of an integer time in nanoseconds."""
+    if isinstance(ns, (bool, float)) or not isinstance(ns, (int, np.integer)):
+        raise MessageError(f"stamp must be integer nanoseconds, got {ns!r}")
+    sec, nanosec = divmod(int(ns), NS_PER_S)
+    if not -_INT32 <= sec < _INT32:
+        raise MessageError(f"stamp {ns} ns does not fit builtin_interfaces/Time (int32 sec)")
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def time_ns(stamp: Time) -> int:
+    """Integer nanoseconds of a builtin_interfaces/Time."""
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def header(stamp: Stamp = 0, frame_id: str = "") -> Header:
+    """std_msgs/Header from a Time or integer nanoseconds."""
+    return Header(stamp=stamp if isinstance(stamp, Time) else time_msg(stamp), frame_id=frame_id)
+
+
+# --- validation helpers -----------------------------------------------------------------------
+
+def finite_vector(field: str, values: object, length: int | None = None) -> np.ndarray:
+    """A 1-D float array of finite values (of ``length`` if given); errors name ``field``."""
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise MessageError(f"{field}: not a numeric array: {values!r}") from None
+    if array.ndim != 1:
+        raise MessageError(f"{field}: expected a 1-D array, got shape {array.shape}")
+    if length is not None and array.shape[0] != length:
+        raise MessageError(f"{field}: expected {length} values, got {array.shape[0]}")
+    bad = np.flatnonzero(~np.isfinite(array))
+    if bad.size:
+        raise MessageError(f"{field}[{bad[0]}] is {array[bad[0]]} (must be finite)")
+    return array
+
+
+def _dim(dim: int) -> int:
+    if dim not in (2, 3):
+        raise MessageError(f"dim must be 2 or 3, got {dim!r}")
+    return dim
+
+
+def _xyz(field: str, vec: object, dim: int) -> np.ndarray:
+    """x, y[, z] of a Point/Vector3 message, checked finite and planar when dim == 2."""
+    xyz = finite_vector(field, [vec.x, vec.y, vec.z])
+    if _dim(dim) == 2 and xyz[2] != 0.0:
+        raise MessageError(f"{field}.z is {xyz[2]} but the mechanism is planar (z must be 0)")
+    return xyz[:dim]
+
+
+def _from_array(field: str, values: object, cls: type) -> object:
+    array = finite_vector(field, values)
+    if array.shape[0] not in (2, 3):
+        raise MessageError(f"{field}: expected 2 or 3 values, got {array.shape[0]}")
+    x, y, z = (*array, 0.0)[:3]
+    return cls(x=float(x), y=float(y), z=float(z))
+
+
+# --- JointState -------------------------------------------------------------------------------
+
+class JointArrays(NamedTuple):
+    """Fields of a JointState ordered by the requested names; None where the message has none."""
+
+    position: np.ndarray | None
+    velocity: np.ndarray | None
+    effort: np.ndarray | None
+
+
+def joint_state(names: Sequence[str], position: object = None, velocity: object = None,
+                effort: object = None, stamp: Stamp = 0, frame_id: str = "") -> JointState:
+    """sensor_msgs/JointState; each given array must have one finite value per name."""
+    names = list(names)
+    if not all(isinstance(n, str) and n for n in names):
+        raise MessageError(f"name: every joint name must be a non-empty string, got {names!r}")
+    if len(set(names)) != len(names):
+        raise MessageError(f"name: duplicate joint names in {names!r}")
+    msg = JointState(header=header(stamp, frame_id), name=names)
+    for field, values in (("position", position), ("velocity", velocity), ("effort", effort)):
+        if values is not None:
+            setattr(msg, field, finite_vector(field, values, len(names)).tolist())
+    return msg
+
+
+def joint_state_arrays(msg: JointState, names: Iterable[str]) -> JointArrays:
+    """Arrays ordered by ``names``, looked up by name in any order; a missing name is an error."""
+    names = list(names)
+    index = {}
+    for i, name in enumerate(msg.name):
+        if name in index:
+            raise MessageError(f"name: joint {name!r} appears twice in the message")
+        index[name] = i
+    missing = [n for n in names if n not in index]
+    if missing:
+        raise MessageError(f"name: joint(s) {missing} missing from the message "
+                           f"(has {list(msg.name)})")
+    order = [index[n] for n in names]
+    out = []
+    for field in JointArrays._fields:
+        values = getattr(msg, field)
+        if len(values) == 0:
+            out.append(None)
+            continue
+        out.append(finite_vector(field, values, len(msg.name))[order])
+    return JointArrays(*out)
+
+
+# --- geometry ---------------------------------------------------------------------------------
+
+def point_stamped(p: object, frame_id: str = "world", stamp: Stamp = 0) -> PointStamped:
+    """geometry_msgs/PointStamped of a 2-D (z = 0) or 3-D position."""
+    return PointStamped(header=header(stamp, frame_id), point=_from_array("point", p, Point))
+
+
+def point_array(msg: PointStamped, dim: int, frame_ids: Iterable[str] | None = ("world", "")
+                ) -> np.ndarray:
+    """Position of shape (dim,); ``frame_ids`` lists the accepted frames (None: any)."""
+    if frame_ids is not None and msg.header.frame_id not in tuple(frame_ids):
+        raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: "
+                           f"{tuple(frame_ids)}")
+    return _xyz("point", msg.point, dim)
+
+
+def wrench_stamped(f: object, frame_id: str = "world", stamp: Stamp = 0) -> WrenchStamped:
+    """geometry_msgs/WrenchStamped of a 2-D (z = 0) or 3-D force, zero torque."""
+    return WrenchStamped(header=header(stamp, frame_id),
+                         wrench=Wrench(force=_from_array("wrench.force", f, Vector3)))
+
+
+def force_array(msg: WrenchStamped, dim: int) -> np.ndarray:
+    """Force of shape (dim,); the torque is checked finite and not used."""
+    finite_vector("wrench.torque", [msg.wrench.torque.x, msg.wrench.torque.y,
+                                     msg.wrench.torque.z])
+    return _xyz("wrench.force", msg.wrench.force, dim)
+
+
+def twist_stamped(v: object, frame_id: str = "world", stamp: Stamp = 0) -> TwistStamped:
+    """geometry_msgs/TwistStamped of a 2-D (z = 0) or 3-D linear velocity."""
+    return TwistStamped(header=header(stamp, frame_id),
+                        twist=Twist(linear=_from_array("twist.linear", v, Vector3)))
+
+
+def twist_linear(msg: TwistStamped, dim: int) -> np.ndarray:
+    """Linear velocity of shape (dim,); the angular part is checked finite and not used."""
+    finite_vector("twist.angular", [msg.twist.angular.x, msg.twist.angular.y,
+                                     msg.twist.angular.z])
+    return _xyz("twist.linear", msg.twist.linear, dim)

@@ -1,0 +1,123 @@
+"""The contract's topic table (section 3): the one place that names topics, types and QoS.
+
+Importing this module needs rclpy importable, not initialised; message classes are loaded on
+first use.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+from rclpy.qos import QoSProfile
+
+from .errors import MessageError, TypeDefinitionError
+from .qos import CLOCK_QOS, COMMAND_QOS, ROSOUT_QOS, STATE_QOS
+
+
+@lru_cache(maxsize=None)
+def message_class(type_name: str) -> Any:
+    """The rclpy message class of ``pkg/msg/Type`` (``pkg/Type`` accepted)."""
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or parts[1] != "msg" or not all(parts):
+        raise TypeDefinitionError(f"message type {type_name!r} is not of the form pkg/msg/Type")
+    try:
+        module = importlib.import_module(f"{parts[0]}.msg")
+        return getattr(module, parts[2])
+    except (ImportError, AttributeError):
+        raise TypeDefinitionError(f"message type {type_name!r} is not installed") from None
+
+
+def type_name_of(msg_or_class: Any) -> str:
+    """``pkg/msg/Type`` of an rclpy message instance or class."""
+    cls = msg_or_class if isinstance(msg_or_class, type) else type(msg_or_class)
+    package = cls.__module__.split(".")[0]
+    return f"{package}/msg/{cls.__name__}"
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One row of the topic table."""
+
+    name: str
+    type: str  # pkg/msg/Type
+    qos: QoSProfile
+    direction: str  # from -> to
+    meaning: str
+
+    @property
+    def msg_class(self) -> Any:
+        """The rclpy message class (imported on first use)."""
+        return message_class(self.type)
+
+
+_P, _T, _W, _J = ("geometry_msgs/msg/PointStamped", "geometry_msgs/msg/TwistStamped",
+                  "geometry_msgs/msg/WrenchStamped", "sensor_msgs/msg/JointState")
+
+GOAL = Topic("/cableloop/goal", _P, COMMAND_QOS, "user -> kinematics",
+             "Cartesian goal (frame `world` or empty)")
+GOAL_TWIST = Topic("/cableloop/goal_twist", _T, COMMAND_QOS, "user -> kinematics",
+                   "velocity teleop; linear part used; stops after 0.1 s without input")
+PAYLOAD_WRENCH = Topic("/cableloop/payload_wrench", _W, COMMAND_QOS, "user -> kinematics",
+                       "expected external force for the statics")
+TARGET = Topic("/cableloop/target", _P, STATE_QOS, "kinematics",
+               "the reference being tracked now")
+SLIDER_SETPOINTS = Topic("/cableloop/slider_setpoints", _J, COMMAND_QOS, "kinematics -> driver",
+                         "position = setpoint, velocity, effort = feed-forward actuator force")
+TENSION_ESTIMATES = Topic("/cableloop/tension_estimates", _J, STATE_QOS, "kinematics",
+                          "name = cable, position = length, effort = model tension")
+SPRING_ESTIMATES = Topic("/cableloop/spring_estimates", _J, STATE_QOS, "kinematics",
+                         "position = spring deformation, effort = spring force")
+JOINT_STATES = Topic("/cableloop/joint_states", _J, STATE_QOS, "driver",
+                     "sliders, spring carriages, end-effector axes ee_x ee_y [ee_z]")
+CABLE_TENSIONS = Topic("/cableloop/cable_tensions", _J, STATE_QOS, "driver",
+                       "measured in simulation: position = length, effort = tension")
+EE_POSITION = Topic("/cableloop/ee_position", _P, STATE_QOS, "driver",
+                    "measured end-effector position")
+DISTURBANCE_WRENCH = Topic("/cableloop/disturbance_wrench", _W, COMMAND_QOS, "user -> driver",
+                           "external force applied in simulation")
+MARKERS = Topic("/cableloop/markers", "visualization_msgs/msg/MarkerArray", STATE_QOS, "driver",
+                "pulleys, cables coloured by tension")
+DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", STATE_QOS,
+                    "all nodes, monitor", "statuses of the monitor and the nodes")
+CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", CLOCK_QOS, "driver",
+              "simulation time (use_sim_time)")
+ROSOUT = Topic("/rosout", "rcl_interfaces/msg/Log", ROSOUT_QOS, "all nodes -> recorder",
+               "log messages (recorded, not part of the contract table)")
+
+#: The contract table in its order, then ``/rosout`` (recorded too).
+ALL_TOPICS: tuple[Topic, ...] = (
+    GOAL, GOAL_TWIST, PAYLOAD_WRENCH, TARGET, SLIDER_SETPOINTS, TENSION_ESTIMATES,
+    SPRING_ESTIMATES, JOINT_STATES, CABLE_TENSIONS, EE_POSITION, DISTURBANCE_WRENCH, MARKERS,
+    DIAGNOSTICS, CLOCK, ROSOUT,
+)
+_BY_NAME = {t.name: t for t in ALL_TOPICS}
+
+
+def topic(name: str) -> Topic:
+    """The table entry of topic ``name``."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise MessageError(f"unknown topic {name!r}; known: {', '.join(_BY_NAME)}") from None
+
+
+def find_topic(name: str) -> Topic | None:
+    """The table entry of ``name``, or None for a topic outside the contract."""
+    return _BY_NAME.get(name)
+
+
+# Monitor statuses (contract section 3).
+MONITOR_PREFIX = "cableloop_monitor: "
+CABLE_SLACK, WORKSPACE, TRACKING, DRIVER = "cable slack", "workspace", "tracking", "driver"
+MONITOR_STATUSES = (CABLE_SLACK, WORKSPACE, TRACKING, DRIVER)
+
+
+def monitor_status_name(status: str) -> str:
+    """The DiagnosticStatus.name of a monitor status, e.g. ``cableloop_monitor: tracking``."""
+    if status not in MONITOR_STATUSES:
+        raise MessageError(f"unknown monitor status {status!r}; known: {MONITOR_STATUSES}")
+    return MONITOR_PREFIX + status

@@ -1,0 +1,189 @@
+"""Bad bags give BagError naming the problem, never a traceback from inside mcap."""
+import argparse
+import os
+import shutil
+
+import pytest
+from mcap.writer import Writer
+
+from cableloop_sim.errors import BagError
+from cableloop_ros.bag import (BagWriter, bag_info, export_csv, iter_decoded, iter_messages,
+                               open_bag, rebuild_metadata)
+from cableloop_ros.bag.cli import register_cli
+from msgs_py import topics as T
+
+from bag.helpers import read_with_mcap_ros2, read_with_rosbags
+
+T0 = 1_500_000_000_000_000_000
+
+
+@pytest.fixture
+def good_bag(tmp_path, samples):
+    writer = BagWriter(tmp_path / "bags", "good", chunk_size=1024)
+    for k in range(20):
+        for topic, message in samples[:15]:
+            writer.write_message(topic, message, T0 + 1000 * k)
+    return writer.close().path
+
+
+def cut_copy(bag, tmp_path, keep: int):
+    """A copy of ``bag`` whose MCAP file keeps only its first ``keep`` bytes."""
+    target = tmp_path / f"cut{keep}"
+    shutil.copytree(bag, target)
+    mcap = target / f"{bag.name}_0.mcap"
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[:keep])
+    return target, len(data)
+
+
+def run_cli(argv, capsys):
+    parser = argparse.ArgumentParser(prog="cableloop")
+    register_cli(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    code = args.func(args)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_truncated_bag_reads_up_to_the_cut_then_raises(good_bag, tmp_path):
+    size = (good_bag / "good_0.mcap").stat().st_size
+    cut, _ = cut_copy(good_bag, tmp_path, size // 2)
+    complete = list(iter_messages(good_bag))
+    partial = list(iter_messages(cut, strict=False))
+    assert 0 < len(partial) < len(complete)
+    assert partial == complete[:len(partial)]  # a prefix: nothing invented, nothing skipped
+    with pytest.raises(BagError, match="truncated.*cut short") as err:
+        list(iter_messages(cut))
+    assert "rebuild-metadata" in str(err.value)
+    info = bag_info(cut)
+    assert info.cut_short and any("no footer" in p for p in info.problems)
+    assert info.message_count == len(partial)
+    assert any("metadata.yaml counts" in p for p in info.problems)
+
+
+def test_truncated_inside_the_header(good_bag, tmp_path):
+    cut, _ = cut_copy(good_bag, tmp_path, 12)
+    with pytest.raises(BagError, match="cut short inside its header"):
+        bag_info(cut)
+
+
+def test_random_bytes_are_not_mcap(tmp_path, good_bag):
+    bag = tmp_path / "random"
+    shutil.copytree(good_bag, bag)
+    (bag / "good_0.mcap").write_bytes(os.urandom(4096))
+    for call in (bag_info, open_bag, lambda p: list(iter_messages(p)), rebuild_metadata):
+        with pytest.raises(BagError, match="not an MCAP file"):
+            call(bag)
+
+
+def test_empty_and_zero_length_files(tmp_path, good_bag):
+    bag = tmp_path / "zero"
+    shutil.copytree(good_bag, bag)
+    (bag / "good_0.mcap").write_bytes(b"")
+    with pytest.raises(BagError, match="not an MCAP file"):
+        bag_info(bag)
+
+
+def test_unknown_schema(tmp_path):
+    bag = tmp_path / "foreign"
+    bag.mkdir()
+    with open(bag / "foreign_0.mcap", "wb") as f:
+        writer = Writer(f)
+        writer.start("ros2", "someone else")
+        schema = writer.register_schema("foo_msgs/msg/Bar", "ros2msg", b"int32 x\n")
+        channel = writer.register_channel("/bar", "cdr", schema, {"offered_qos_profiles": ""})
+        writer.add_message(channel, T0, b"\x00\x01\x00\x00\x07\x00\x00\x00", T0)
+        writer.finish()
+    info = rebuild_metadata(bag)  # readable as raw data, listed with its type
+    assert [(t.name, t.type, t.message_count) for t in info.topics] == [("/bar",
+                                                                        "foo_msgs/msg/Bar", 1)]
+    with pytest.raises(BagError, match="foo_msgs/msg/Bar.*not installed.*unknown schema"):
+        list(iter_decoded(bag))
+    with pytest.raises(BagError, match="foo_msgs/msg/Bar"):
+        export_csv(bag, tmp_path / "csv")
+
+
+def test_schema_of_another_encoding(tmp_path):
+    bag = tmp_path / "json"
+    bag.mkdir()
+    with open(bag / "json_0.mcap", "wb") as f:
+        writer = Writer(f)
+        writer.start("ros2", "someone else")
+        schema = writer.register_schema("Thing", "jsonschema", b"{}")
+        channel = writer.register_channel("/thing", "json", schema)
+        writer.add_message(channel, T0, b"{}", T0)
+        writer.finish()
+    with pytest.raises(BagError, match="'jsonschema', not 'ros2msg'"):
+        rebuild_metadata(bag)
+
+
+def test_other_profile(tmp_path):
+    bag = tmp_path / "ros1"
+    bag.mkdir()
+    with open(bag / "ros1_0.mcap", "wb") as f:
+        writer = Writer(f)
+        writer.start("ros1", "someone else")
+        writer.finish()
+    with pytest.raises(BagError, match="profile 'ros1' is not 'ros2'"):
+        open_bag(bag, require_metadata=False)
+
+
+def test_missing_metadata_yaml(good_bag):
+    (good_bag / "metadata.yaml").unlink()
+    for call in (bag_info, open_bag, lambda p: list(iter_messages(p))):
+        with pytest.raises(BagError, match="metadata.yaml is missing.*rebuild-metadata"):
+            call(good_bag)
+    assert rebuild_metadata(good_bag).message_count == 300
+
+
+def test_metadata_yaml_that_is_not_rosbag2(good_bag):
+    (good_bag / "metadata.yaml").write_text("just: [a, list\n")
+    with pytest.raises(BagError, match="not valid YAML"):
+        bag_info(good_bag)
+    (good_bag / "metadata.yaml").write_text("other: 1\n")
+    with pytest.raises(BagError, match="not a rosbag2 metadata file"):
+        bag_info(good_bag)
+
+
+def test_empty_directory_and_missing_path(tmp_path):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(BagError, match="no .mcap file.*empty directory"):
+        open_bag(tmp_path / "empty", require_metadata=False)
+    with pytest.raises(BagError, match="metadata.yaml is missing"):
+        bag_info(tmp_path / "empty")
+    with pytest.raises(BagError, match="no bag at"):
+        bag_info(tmp_path / "nowhere")
+
+
+def test_rebuild_repairs_a_truncated_bag_for_every_reader(good_bag, tmp_path):
+    size = (good_bag / "good_0.mcap").stat().st_size
+    cut, _ = cut_copy(good_bag, tmp_path, size - size // 3)
+    partial = list(iter_messages(cut, strict=False))
+    info = rebuild_metadata(cut)
+    assert info.message_count == len(partial) and info.status == "recovered"
+    assert info.cut_short  # still says it was cut short ...
+    assert info.problems == ("recovered with rebuild-metadata after an interrupted recording",)
+    assert list(iter_messages(cut)) == partial  # ... but reads to the end without error
+    assert sum(len(v) for v in read_with_rosbags(cut).values()) == len(partial)
+    assert sum(len(v) for v in read_with_mcap_ros2(cut / "good_0.mcap").values()) == len(partial)
+
+
+def test_cli_prints_clean_errors(tmp_path, capsys, good_bag):
+    (tmp_path / "empty").mkdir()
+    for argv in (["bag", "info", str(tmp_path / "empty")],
+                 ["bag", "export", str(tmp_path / "nowhere"), "--csv", str(tmp_path / "c")],
+                 ["bag", "rebuild-metadata", str(tmp_path / "empty")],
+                 ["replay", str(tmp_path / "nowhere")]):
+        code, out, err = run_cli(argv, capsys)
+        assert code == 1 and "Traceback" not in err
+        assert err.startswith("cableloop: error: ") and err.count("\n") == 1
+
+
+def test_cli_info_and_rebuild(capsys, good_bag, tmp_path):
+    code, out, _ = run_cli(["bag", "info", str(good_bag)], capsys)
+    assert code == 0 and "Messages:          300" in out and T.GOAL.name in out
+    cut, _ = cut_copy(good_bag, tmp_path, 5000)
+    code, out, _ = run_cli(["bag", "info", str(cut)], capsys)
+    assert code == 0 and "cut short" in out
+    code, out, _ = run_cli(["bag", "rebuild-metadata", str(cut)], capsys)
+    assert code == 0 and "status recovered" in out
