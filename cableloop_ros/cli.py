@@ -50,6 +50,7 @@ def add_suite_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--domain-id", type=int, help="ROS domain id (default $ROS_DOMAIN_ID or 0)")
     p.add_argument("--bag", default="bags", help="directory for the recorded bag (default bags/)")
     p.add_argument("--no-bag", action="store_true", help="do not record")
+    p.add_argument("--run-id", help="name of the bag directory (default run_<date>-<time>)")
 
 
 def default_params_file() -> str | None:
@@ -71,7 +72,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     params = args.params or default_params_file()
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=_overrides(args.set),
                               params_file=params, mode=mode, domain_id=_domain(args), bag_dir=args.bag,
-                              metadata={"goal_source": args.goals, "command": " ".join(sys.argv)}))
+                              run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)}))
     mech = suite.mech
     suite.start()
     try:
@@ -88,7 +89,7 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"domain {suite.domain_id}" + ("" if args.no_bag else f", recording to {suite.bag_path}"), flush=True)
         install_signal_handlers(suite)
         if mode == "lockstep":
-            suite.before_cycle(lambda t: suite.count_input(feeder.publish_due(t)))
+            suite.before_cycle(feeder.hook(suite))
             t_end = duration
             while suite.sim_time_ns * 1e-9 < t_end and not suite._stop.is_set():
                 suite.advance(min(0.2, t_end - suite.sim_time_ns * 1e-9))
@@ -154,7 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="the main job: drive the simulated robot through goals, record, summarise")
     add_suite_options(run)
-    run.add_argument("--goals", default="circle", help="circle | square | FILE.csv | none (teleop only)")
+    run.add_argument("--goals", default="circle",
+                     help="circle | square | FILE.csv | none (teleop only) | BAG (replay a run's inputs)")
     run.add_argument("--duration", type=float, help="simulated seconds (default: the goal schedule + 2 s)")
     speed = run.add_mutually_exclusive_group()
     speed.add_argument("--real-time", action="store_true", help="pace the simulation to the wall clock (default)")

@@ -48,6 +48,7 @@ class DriverNode(CableloopNode):
         self.frame = p["frame_id"]
         self._setpoint: tuple[float, np.ndarray, np.ndarray | None, np.ndarray | None] | None = None
         self.setpoints_received = 0
+        self.inputs_received = 0  # disturbances (lock-step suites wait for them)
         self.last_setpoint_stamp = -1
         self.publishes = 0
         self._t0_sim = self.sim.state().time
@@ -80,6 +81,7 @@ class DriverNode(CableloopNode):
 
     @guarded
     def _on_disturbance(self, msg) -> None:
+        self.inputs_received += 1
         f = force_array(msg, self.mech.dof)
         self.sim.apply_force(f)
         self.report("disturbance", "OK", f"applying {f.tolist()} N to the end-effector")

@@ -23,8 +23,9 @@ class GoalFeeder(Node):
         self.source, self.dof = source, dof
         self.published = 0
         self.target: np.ndarray | None = None
-        self._goal = self.create_publisher(topics.GOAL.msg_class, topics.GOAL.name, topics.GOAL.qos)
-        self._twist = self.create_publisher(topics.GOAL_TWIST.msg_class, topics.GOAL_TWIST.name, topics.GOAL_TWIST.qos)
+        self._pubs = {t.name: self.create_publisher(t.msg_class, t.name, t.qos)
+                      for t in (topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH, topics.DISTURBANCE_WRENCH)}
+        self.driver_inputs = 0  # of the messages published, those meant for the driver
         self.create_subscription(topics.TARGET.msg_class, topics.TARGET.name, self._on_target, topics.TARGET.qos)
         if timer:
             self.create_timer(0.004, lambda: self.publish_due(self.get_clock().now().nanoseconds))
@@ -36,13 +37,27 @@ class GoalFeeder(Node):
     def end_s(self) -> float:
         return float(self.source.end)
 
-    def publish_due(self, now_ns: int) -> int:
-        """Publish what the source has for time ``now_ns``; returns how many messages."""
+    def publish_due(self, now_ns: int) -> tuple[int, int]:
+        """Publish what the source has for time ``now_ns``; returns how many messages went to
+        the kinematics node and how many to the driver (lock-step suites wait for them)."""
         items = self.source.poll(now_ns * 1e-9, self.target)
-        for kind, value in items:
-            if kind == "goal":
-                self._goal.publish(point_stamped(value, "world", now_ns))
-            else:
-                self._twist.publish(twist_stamped(value, "world", now_ns))
+        to_driver = 0
+        for item in items:
+            if item[0] == "goal":
+                self._pubs[topics.GOAL.name].publish(point_stamped(item[1], "world", now_ns))
+            elif item[0] == "twist":
+                self._pubs[topics.GOAL_TWIST.name].publish(twist_stamped(item[1], "world", now_ns))
+            else:  # ("raw", topic, message): a recorded input, stamps kept
+                self._pubs[item[1]].publish(item[2])
+                to_driver += item[1] == topics.DISTURBANCE_WRENCH.name
         self.published += len(items)
-        return len(items)
+        self.driver_inputs += to_driver
+        return len(items) - to_driver, to_driver
+
+    def hook(self, suite: Any) -> Any:
+        """A ``before_cycle`` hook feeding ``suite`` in lock-step."""
+        def feed(t_ns: int) -> None:
+            n_kin, n_drv = self.publish_due(t_ns)
+            suite.count_input(n_kin)
+            suite.count_driver_input(n_drv)
+        return feed

@@ -88,7 +88,7 @@ def from_csv(mech: Mechanism, path: str | Path) -> list[tuple[float, np.ndarray]
     path = Path(path)
     if not path.is_file():
         raise InputError(f"goal file {str(path)!r} does not exist")
-    out = []
+    out, header_seen = [], False
     with path.open(newline="") as fh:
         for lineno, row in enumerate(csv.reader(fh), start=1):
             if not row or row[0].strip().startswith("#"):
@@ -96,8 +96,9 @@ def from_csv(mech: Mechanism, path: str | Path) -> list[tuple[float, np.ndarray]
             try:
                 values = [float(v) for v in row]
             except ValueError:
-                if not out and lineno == 1:
-                    continue  # header
+                if not out and not header_seen:
+                    header_seen = True  # the first non-comment row may be a header
+                    continue
                 raise InputError(f"{path}:{lineno}: expected numbers t, x, y[, z], got {row}") from None
             if len(values) != 1 + mech.dof or not np.all(np.isfinite(values)):
                 raise InputError(f"{path}:{lineno}: expected {1 + mech.dof} finite numbers (t and a {mech.dof}-D goal), got {row}")
@@ -117,8 +118,52 @@ def _xy(mech: Mechanism, x: float, y: float) -> np.ndarray:
     return p
 
 
+class BagInputSource:
+    """The user inputs of a recorded run (goals, twists, payload, disturbance), replayed at the
+    simulation times they were sent (their header stamps), so that a run driven from its bag
+    reproduces the recorded one. Inputs stamped 0 are placed by the recorded ``/clock``."""
+
+    TOPICS = ("/cableloop/goal", "/cableloop/goal_twist", "/cableloop/payload_wrench",
+              "/cableloop/disturbance_wrench")
+
+    def __init__(self, bag: str | Path, topics: tuple[str, ...] | None = None):
+        from msgs_py.convert import time_ns
+
+        from .bag.reader import iter_decoded
+        wanted = tuple(topics or self.TOPICS)
+        clock_log, clock_sim, items = [], [], []
+        for m in iter_decoded(bag, topics=[*wanted, "/clock"]):
+            if m.topic == "/clock":
+                clock_log.append(m.log_time_ns)
+                clock_sim.append(time_ns(m.message.clock))
+            else:
+                items.append((time_ns(m.message.header.stamp), m.log_time_ns, m.topic, m.message))
+        out = []
+        for stamp, log, topic, msg in items:
+            if stamp == 0 and clock_log:  # unstamped: the simulation time when it was recorded
+                k = int(np.searchsorted(np.asarray(clock_log), log, side="right")) - 1
+                stamp = clock_sim[max(k, 0)]
+            out.append((stamp, log, topic, msg))
+        out.sort(key=lambda r: (r[0], r[1]))
+        self.items = [(s * 1e-9, topic, msg) for s, _, topic, msg in out]
+        self.next = 0
+        self.end = self.items[-1][0] if self.items else 0.0
+
+    def poll(self, t: float, target: np.ndarray | None) -> list[tuple]:
+        out = []
+        while self.next < len(self.items) and self.items[self.next][0] <= t + 1e-12:
+            _, topic, msg = self.items[self.next]
+            out.append(("raw", topic, msg))
+            self.next += 1
+        return out
+
+
 def make_source(mech: Mechanism, source: str, speed: float):
-    """The goal source of ``cableloop run --goals``: ``circle``, ``square``, ``none`` or a CSV path."""
+    """The goal source of ``cableloop run --goals``: ``circle``, ``square``, ``none``, a CSV file
+    of timed goals, or a recorded bag (its input topics are replayed)."""
+    path = Path(source)
+    if path.is_dir() or source.endswith(".mcap"):
+        return BagInputSource(source)
     if source == "circle":
         return CircleSource(mech, speed)
     if source == "square":

@@ -294,6 +294,9 @@ class Suite:
             self.spin_pending(kin)
             kin.cycle(now_ns=t)
             self.wait_until(lambda: drv.last_setpoint_stamp >= t, timeout, "the set-point to reach the driver")
+        expected = getattr(self, "_driver_inputs", 0)
+        if expected:
+            self.wait_until(lambda: drv.inputs_received >= expected, timeout, "inputs to reach the driver")
         drv.advance(period)
         mon = self.nodes.get("monitor")
         if mon is not None:
@@ -305,6 +308,10 @@ class Suite:
         expected = getattr(self, "_inputs_published", 0)
         if expected:
             self.wait_until(lambda: kin.inputs_received >= expected, 5.0, "inputs to reach the kinematics node")
+
+    def count_driver_input(self, n: int = 1) -> None:
+        """Tell the lock-step loop that n more inputs (disturbances) were published for the driver."""
+        self._driver_inputs = getattr(self, "_driver_inputs", 0) + n
 
     def count_input(self, n: int = 1) -> None:
         """Tell the lock-step loop that n more inputs (goal/twist/payload) were published for it."""

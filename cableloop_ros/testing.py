@@ -90,15 +90,17 @@ class SuiteHandle:
 
     def publish_disturbance(self, f: Iterable[float]) -> None:
         self.probe.publish_disturbance(f, self._stamp())
-        self.suite._drain(0.003) if self.lockstep else None
+        if self.lockstep:
+            self.suite.count_driver_input()
 
     def publish_raw(self, topic: str, msg: Any, counts_as_input: bool = True) -> None:
         """Publish any message (e.g. a malformed goal) on an input topic."""
         self.probe.publish_raw(topic, msg)
-        if topic == topics.DISTURBANCE_WRENCH.name:
-            return
-        if counts_as_input:
-            self._count()
+        if counts_as_input and self.lockstep:
+            if topic == topics.DISTURBANCE_WRENCH.name:
+                self.suite.count_driver_input()
+            else:
+                self.suite.count_input()
 
     def _count(self) -> None:
         if self.lockstep:

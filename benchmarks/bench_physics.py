@@ -1,0 +1,90 @@
+"""Speed of the MuJoCo physics (issue 3): for each mechanism, simulated steps per second at a
+1 ms step, headless, the real-time factor, and the overhead of ``Simulator.step(n)`` against
+bare MuJoCo on the same model and state (one ``mj_step(m, d, nstep=n)`` call, and a Python loop
+of ``mj_step``). Each figure is the best of several trials (the host may be shared).
+
+Targets: >= 50x real time for planar_symmetric, wrapper overhead <= 1.2x. Exit code 1 if a
+target is missed.
+
+    .venv/bin/python benchmarks/bench_physics.py [--steps N] [--trials K] [MECHANISM ...]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+
+from cableloop_sim import available_mechanisms, load_mechanism  # noqa: E402
+from cableloop_sim.physics import Simulator  # noqa: E402
+
+TIMESTEP = 0.001
+TARGET_RTF = 50.0
+TARGET_OVERHEAD = 1.2
+
+
+def best(fns, trials: int) -> list[float]:
+    """Best time of each function over ``trials`` rounds, the functions interleaved in every
+    round so that a load spike on a shared host hits them alike."""
+    out = [[] for _ in fns]
+    for _ in range(trials):
+        for k, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            out[k].append(time.perf_counter() - t0)
+    return [min(t) for t in out]
+
+
+def measure(name: str, steps: int, trials: int) -> dict:
+    sim = Simulator(load_mechanism(name), timestep=TIMESTEP)
+    sim.reset()
+    m = sim.model
+    start = mujoco.MjData(m)
+    mujoco.mj_copyData(start, m, sim.data)
+    bare = mujoco.MjData(m)
+
+    def wrapped():
+        mujoco.mj_copyData(sim.data, m, start)
+        sim.step(steps)
+
+    def one_call():
+        mujoco.mj_copyData(bare, m, start)
+        mujoco.mj_step(m, bare, nstep=steps)
+
+    def loop():
+        mujoco.mj_copyData(bare, m, start)
+        for _ in range(steps):
+            mujoco.mj_step(m, bare)
+
+    t_wrap, t_call, t_loop = best([wrapped, one_call, loop], trials)
+    return {"name": name, "steps_per_s": steps / t_wrap, "rtf": steps * TIMESTEP / t_wrap,
+            "overhead_call": t_wrap / t_call, "overhead_loop": t_wrap / t_loop, "nefc": int(sim.data.nefc)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("mechanisms", nargs="*", help="default: every shipped mechanism")
+    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--trials", type=int, default=9)
+    args = ap.parse_args(argv)
+    names = args.mechanisms or available_mechanisms()
+    print(f"MuJoCo {mujoco.__version__}, time step {TIMESTEP * 1e3:g} ms, {args.steps} steps x best of {args.trials}")
+    print(f"{'mechanism':22s} {'steps/s':>10s} {'x real time':>12s} {'step(n)/mj_step(n)':>19s} {'step(n)/loop':>13s} {'constraints':>12s}")
+    ok = True
+    for name in names:
+        r = measure(name, args.steps, args.trials)
+        print(f"{name:22s} {r['steps_per_s']:10.0f} {r['rtf']:12.1f} {r['overhead_call']:19.3f} {r['overhead_loop']:13.3f} {r['nefc']:12d}")
+        ok &= r["overhead_call"] <= TARGET_OVERHEAD
+        if name == "planar_symmetric":
+            ok &= r["rtf"] >= TARGET_RTF
+    print(f"targets: planar_symmetric >= {TARGET_RTF:g}x real time, wrapper overhead <= {TARGET_OVERHEAD:g}x: "
+          f"{'met' if ok else 'MISSED'}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,67 @@
+"""MuJoCo physics of the cable-loop mechanisms (issue 3): one model builder per routing family
+and a :class:`Simulator` that the driver node uses in place of the hardware.
+
+``build_spec(mech)`` returns the ``mujoco.MjSpec`` of a mechanism, ``export_xml(mech, path)``
+writes it as MJCF for MuJoCo's viewer, ``Simulator(mech)`` steps it. MuJoCo is imported on first
+use, so importing this package (or :mod:`cableloop_sim`) stays cheap and ROS-free.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .simulator import SimState, Simulator
+
+__all__ = ["ROUTINGS", "SimState", "Simulator", "build_model", "build_spec", "export_xml"]
+
+#: mechanism family -> the module of ``cableloop_sim.physics`` that lays out its routing.
+ROUTINGS: dict[str, str] = {
+    "planar_spring_loaded_symmetric": "spring_loaded",
+    "spatial_spring_loaded_symmetric": "spring_loaded",
+    "planar_spring_loaded_nonsymmetric": "spring_loaded",
+    "planar_spool": "spool",
+    "spatial_spool": "spool",
+    "planar_three_loop": "three_loop",
+    "planar_decoupled": "decoupled",
+}
+
+
+def build_model(mech: Any, timestep: float | None = None):
+    """Build and compile the model of ``mech``: a :class:`~.builder.BuiltModel` (spec, model,
+    cable calibration)."""
+    import importlib
+
+    from ..errors import NotApplicableError
+    from .builder import ModelBuilder
+
+    family = getattr(mech, "family", "")
+    if family not in ROUTINGS:
+        raise NotApplicableError(f"{mech.name}: no MuJoCo routing for family {family!r} (known: {', '.join(ROUTINGS)})")
+    module = importlib.import_module(f"{__name__}.{ROUTINGS[family]}")
+    builder = ModelBuilder(mech, timestep)
+    module.build(builder)
+    return builder.finish()
+
+
+def build_spec(mech: Any, timestep: float | None = None):
+    """The compiled ``mujoco.MjSpec`` of ``mech`` (``spec.to_xml()`` gives its MJCF)."""
+    return build_model(mech, timestep).spec
+
+
+def export_xml(mech: Any, path: Any = None, timestep: float | None = None) -> str:
+    """Write the MJCF of ``mech`` to ``path`` (if given) and return it."""
+    import os
+
+    xml = build_spec(mech, timestep).to_xml()
+    if path is not None:
+        with open(os.fspath(path), "w", encoding="utf-8") as fh:
+            fh.write(xml)
+    return xml
+
+
+def __getattr__(name: str):
+    if name in ("Simulator", "SimState"):
+        from . import simulator
+
+        return getattr(simulator, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

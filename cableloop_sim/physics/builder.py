@@ -1,0 +1,551 @@
+"""Shared MjSpec helpers: the pieces every routing family is made of.
+
+A model is built procedurally (``mujoco.MjSpec``, no XML templates) from a mechanism:
+
+* the end-effector P, a point mass on slide joints ``ee_x ee_y [ee_z]`` with a site ``P``;
+* fixed pulleys (world sites, ``pulley_A1`` ...) and the pulleys of the transmission;
+* *guides*: bodies on one slide joint (sliders, winches, spring carriages, connectors), each
+  named after the mechanism's actuator or spring (``slider1``, ``spring1``), with a position
+  servo or a spring actuator on the joint;
+* *cables*: spatial tendons ``cable_<name>`` from P through the fixed pulleys and around the
+  moving pulleys, one tendon per cable piece of constant length, and a second tendon
+  ``span_<name>`` from P to the first pulley only (the free span the analytic model reports).
+
+Exact routing (physics-notes 1). A tendon's force acts through its length derivative, so only the
+length function matters. Every segment that touches a moving body is laid exactly along that
+body's slide axis, from a fixed site placed on the axis line through the moving site: going
+around a moving pulley (:meth:`CableRoute.around`) adds exactly ``coeff * q`` (``coeff = +-2``)
+to the length, a terminal attachment (:meth:`CableRoute.attach`) exactly ``+-q``. Segments between
+fixed sites are constant. So a piece has length ``|P - first pulley| + const + sum coeff_g q_g``,
+which is the routing relation of the thesis by construction.
+
+One-sided elastic cables. A cable is a tendon *limit* (``range = [0, L_n]``, L_n its natural
+length): it pulls when stretched and never pushes. Its softness is set so that the constraint is
+the cable's axial spring ``EA/L_n`` and damper ``c/L_n`` (config ``cable_stiffness`` EA and
+``cable_damping`` c): with negative ``solref = (-K', -B')`` and a constant impedance d, MuJoCo's
+limit force at rest is ``K' d r / R`` with ``R = (1 - d) A0 / d`` and ``A0 = tendon_invweight0``
+(a constant computed at qpos0, which MuJoCo uses as the diagonal approximation of the tendon's
+inverse inertia), hence ``solref = -(1 - d) A0 (EA/L_n, c/L_n)`` gives exactly ``T = (EA/L_n) r
++ (c/L_n) r_dot`` for a stretch r. The price of the soft-constraint formulation is an extra
+inertia ``d / ((1 - d) A0)`` on the stretch coordinate only (rigid motions of the loops, which keep
+every tendon length, do not see it); d is chosen per cable so that the stretch mode stays
+resolvable with the time step (``omega h <= OMEGA_H``, ``gamma h <= GAMMA_H``), which is what
+keeps a 5 g carriage on a 2e4 N cable stable at 1 ms. A slack cable's limit is inactive: the
+tension is exactly 0 (the ``tendonlimitfrc`` sensor).
+
+Natural lengths: the robot is assembled at the reference pose P_o with its static tensions, i.e.
+``L_n = L(P_o) / (1 + T(P_o)/EA)``, so the rigid inverse kinematics is exact at P_o. A route drawn
+schematically can carry its physical length instead (``elastic_length``, ch. 7's configured
+piece lengths): its stiffness is then EA/elastic_length and ``L_n = L(P_o) - T(P_o)
+elastic_length/EA``.
+
+MJCF export (``spec.to_xml()``) writes numbers with 6 significant digits; reloaded, the model's
+tensions differ from the simulator's by up to ~0.1 N (rounded natural lengths of stiff cables).
+The simulator always uses the in-memory model.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..mechanism import GRAVITY, Mechanism
+
+#: Stretch-mode resolution per time step (see the module docstring): omega h and gamma h bounds.
+OMEGA_H = 0.5
+GAMMA_H = 0.5
+#: Impedance bounds accepted by MuJoCo (mjMINIMP, mjMAXIMP).
+IMP_MIN, IMP_MAX = 0.0001, 0.9999
+
+COLOURS = {
+    "ee": [0.85, 0.2, 0.1, 1.0], "pulley": [0.3, 0.3, 0.35, 1.0], "slider": [0.15, 0.45, 0.8, 1.0],
+    "carriage": [0.2, 0.65, 0.3, 1.0], "cable": [0.95, 0.75, 0.1, 1.0], "span": [0.95, 0.75, 0.1, 0.0],
+    "rail": [0.55, 0.55, 0.6, 0.6], "frame": [0.5, 0.5, 0.5, 0.5], "spring": [0.2, 0.65, 0.3, 1.0],
+}
+
+
+def _mj():
+    """MuJoCo, imported on first use (``import cableloop_sim`` never loads it). Headless Linux
+    defaults to EGL rendering (``MUJOCO_GL=egl``) unless the user chose a backend."""
+    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+
+    return mujoco
+
+
+def unit(v: Any) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    n = np.linalg.norm(v)
+    if n == 0:
+        raise ConfigError("zero direction in a model layout")
+    return v / n
+
+
+def perpendicular(axis: np.ndarray, hint: Any = (0.0, 0.0, 1.0)) -> np.ndarray:
+    """A unit vector perpendicular to ``axis``, as close to ``hint`` as possible."""
+    h = np.asarray(hint, dtype=float)
+    w = h - axis * (h @ axis)
+    if np.linalg.norm(w) < 1e-9:
+        w = np.cross(axis, [1.0, 0.0, 0.0])
+        if np.linalg.norm(w) < 1e-9:
+            w = np.cross(axis, [0.0, 1.0, 0.0])
+    return unit(w)
+
+
+def look_at_quat(pos: np.ndarray, target: np.ndarray, up: Any = (0.0, 0.0, 1.0)) -> np.ndarray:
+    """Quaternion of a camera at ``pos`` looking at ``target`` (MuJoCo cameras look along -z)."""
+    f = unit(np.asarray(target, float) - np.asarray(pos, float))
+    right = np.cross(f, up)
+    if np.linalg.norm(right) < 1e-9:
+        right = np.cross(f, [0.0, 1.0, 0.0])
+    right = unit(right)
+    upv = np.cross(right, f)
+    mat = np.stack([right, upv, -f], axis=1)
+    quat = np.zeros(4)
+    _mj().mju_mat2Quat(quat, mat.reshape(-1))
+    return quat
+
+
+@dataclass
+class Guide:
+    """A body on one slide joint (slider, winch, spring carriage, connector): joint = body name.
+    Site offsets are in the body frame, which sits at ``origin + home * axis`` when q = home."""
+
+    name: str
+    body: Any
+    origin: np.ndarray  # world position of the body frame at q = 0
+    axis: np.ndarray  # unit slide direction (world)
+    travel: float  # the largest |q| the routing must allow
+    kind: str
+    home: float = 0.0  # q at the reference pose (the joint's ref, MuJoCo's qpos0)
+
+    def at_zero(self, offset: Any) -> np.ndarray:
+        """World position, at q = 0, of the body point at ``offset``."""
+        return self.origin + np.asarray(offset, dtype=float)
+
+
+@dataclass
+class CableRoute:
+    """Sites of one cable piece (one tendon); built by :class:`ModelBuilder`.
+
+    ``span``: branches of sites whose summed length is the cable's reported length (the free
+    span P -> first pulley by default); None reports ``elastic_length`` + stretch instead.
+    ``elastic_length``: the length whose EA/L is the cable's stiffness (None: its natural
+    length in the model)."""
+
+    name: str
+    builder: "ModelBuilder"
+    sites: list[str] = field(default_factory=list)
+    coefficients: dict[str, float] = field(default_factory=dict)  # guide name -> dL/dq
+    closed: bool = False
+    span: list[list[str]] | None = None
+    elastic_length: float | None = None
+
+    def via(self, pos: Any, name: str | None = None, visual: bool = True) -> "CableRoute":
+        """Pass through a fixed point (a pulley of the transmission)."""
+        self._open()
+        self.sites.append(self.builder.fixed_site(name or f"{self.name}_via{len(self.sites)}", pos, visual))
+        return self
+
+    def through(self, site: str) -> "CableRoute":
+        """Pass through an existing site (a fixed pulley, the end-effector, a moving body)."""
+        self._open()
+        self.sites.append(site)
+        return self
+
+    def enter(self, guide: Guide, coeff: float, offset: Any, tag: str = "in") -> str:
+        """Arrive at the body point ``offset`` of ``guide`` along its axis, from a fixed site on
+        the axis line through that point, on the side that makes the segment's length change
+        exactly ``coeff * q`` (coeff = +-1). Returns the body site."""
+        self._open()
+        side = self._side(guide, coeff)
+        b = self.builder
+        name = f"{self.name}_{guide.name}_{tag}"
+        self.sites.append(b.fixed_site(f"{name}_guide", guide.at_zero(offset) + side * b.standoff(guide) * guide.axis))
+        site = b.guide_site(guide, name, offset)
+        self.sites.append(site)
+        return site
+
+    def leave(self, guide: Guide, coeff: float, offset: Any, tag: str = "out") -> str:
+        """Leave the body point ``offset`` of ``guide`` along its axis (see :meth:`enter`)."""
+        self._open()
+        side = self._side(guide, coeff)
+        b = self.builder
+        name = f"{self.name}_{guide.name}_{tag}"
+        site = b.guide_site(guide, name, offset)
+        self.sites.append(site)
+        self.sites.append(b.fixed_site(f"{name}_guide", guide.at_zero(offset) + side * b.standoff(guide) * guide.axis))
+        return site
+
+    def around(self, guide: Guide, coeff: float, offset: Any, width: Any) -> "CableRoute":
+        """Go around a moving pulley on ``guide``: in along the axis to the body point ``offset``,
+        across by ``width`` (perpendicular to the axis), out along the axis again; both axial
+        segments on the side that makes the length change exactly ``coeff * q`` (coeff = +-2)."""
+        if abs(abs(coeff) - 2.0) > 1e-12:
+            raise ConfigError(f"cable {self.name}: a pulley wrap changes the length by +-2 q, not {coeff}")
+        width = np.asarray(width, dtype=float)
+        if abs(width @ guide.axis) > 1e-12 * max(1.0, np.linalg.norm(width)):
+            raise ConfigError(f"cable {self.name}: the wrap on {guide.name} must be across its axis")
+        x1 = np.asarray(offset, dtype=float)
+        self.enter(guide, coeff / 2, x1, "1")
+        self.leave(guide, coeff / 2, x1 + width, "2")
+        return self
+
+    def attach(self, guide: Guide, coeff: float, offset: Any) -> "CableRoute":
+        """End on ``guide`` at ``offset``, arriving along its axis (length change exactly
+        ``coeff * q``, coeff = +-1). Closes the route."""
+        self.enter(guide, coeff, offset, "end")
+        self.closed = True
+        return self
+
+    def end(self) -> "CableRoute":
+        """Close a route that ends at a site already added (e.g. back at P for a ch. 2 loop)."""
+        self.closed = True
+        return self
+
+    def _side(self, guide: Guide, coeff: float) -> float:
+        if abs(abs(coeff) - 1.0) > 1e-12:
+            raise ConfigError(f"cable {self.name}: an axial segment on {guide.name} changes the length by +-q, not {coeff}")
+        self.coefficients[guide.name] = self.coefficients.get(guide.name, 0.0) + coeff
+        return -float(np.sign(coeff))  # fixed site on the -axis side: the segment lengthens with +q
+
+    def _open(self) -> None:
+        if self.closed:
+            raise ConfigError(f"cable {self.name}: route already closed")
+
+
+class ModelBuilder:
+    """Adds the common elements to a ``mujoco.MjSpec`` for one mechanism; the routing module of
+    the family adds guides and cable routes, then :meth:`finish` calibrates the cables."""
+
+    def __init__(self, mech: Mechanism, timestep: float | None = None):
+        mj = _mj()
+        self.mj = mj
+        self.mech = mech
+        self.dim = mech.dof
+        self.scale = float(mech.footprint.scale)  # footprint diameter
+        self.clearance = 0.1 * self.scale
+        self.timestep = float(mech.config.get("timestep", 0.001) if timestep is None else timestep)
+        spec = mj.MjSpec()
+        spec.modelname = mech.name
+        spec.compiler.inertiafromgeom = mj.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        spec.compiler.autolimits = True
+        spec.compiler.saveinertial = True  # the MJCF keeps the explicit masses
+        opt = spec.option
+        opt.timestep = self.timestep
+        opt.integrator = mj.mjtIntegrator.mjINT_IMPLICITFAST
+        opt.disableflags |= int(mj.mjtDisableBit.mjDSBL_CONTACT)
+        g = np.zeros(3)
+        if mech.config.get("gravity", False):
+            g[self.dim - 1] = -GRAVITY  # -y planar, -z spatial, as mech.gravity_vector
+        opt.gravity = g
+        spec.visual.global_.offwidth = 1920
+        spec.visual.global_.offheight = 1080
+        spec.stat.extent = 2.0 * self.scale
+        spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
+        self.spec = spec
+        self.guides: dict[str, Guide] = {}
+        self.cables: list[CableRoute] = []
+        self.servos: list[str] = []  # actuator names, in mech.actuator_names order
+        self.springs: list[str] = []  # spring names, in mech.spring_names order
+        self.ee_joints: list[str] = []
+        #: passive guides (not servos, not springs) that follow P rigidly as q = row . p
+        self.passive: dict[str, np.ndarray] = {}
+        self.notes: list[str] = []
+        self._sites: set[str] = set()
+        #: the overview camera looks along -camera_direction at the model's bounding sphere
+        self.camera_direction = np.array([0.2, -0.75, 0.65])
+        self._points: list[np.ndarray] = []  # every fixed point and rail end, for the camera
+
+    # ------------------------------------------------------------------ geometry helpers
+    def to3(self, p: Any) -> np.ndarray:
+        p = np.asarray(p, dtype=float)
+        return np.concatenate([p, np.zeros(3 - p.shape[-1])]) if p.shape[-1] < 3 else p.copy()
+
+    def fixed_site(self, name: str, pos: Any, visual: bool = True) -> str:
+        self._unique(name)
+        size = 0.012 * self.scale if visual else 0.004 * self.scale
+        rgba = COLOURS["pulley"] if visual else [0, 0, 0, 0]
+        self._points.append(self.to3(pos))
+        self.spec.worldbody.add_site(name=name, pos=self.to3(pos), size=[size, 0, 0], rgba=rgba,
+                                     group=2 if visual else 4)
+        return name
+
+    def pulley(self, name: str, pos: Any) -> str:
+        """A fixed pulley at ``pos`` (a first pulley of the mechanism: ``pulley_A1``, ...)."""
+        name = self.fixed_site(name, pos)
+        self.spec.worldbody.add_geom(name=name, type=self.mj.mjtGeom.mjGEOM_SPHERE, pos=self.to3(pos),
+                                     size=[0.02 * self.scale, 0, 0], rgba=COLOURS["pulley"],
+                                     contype=0, conaffinity=0, group=1)
+        return name
+
+    def guide_site(self, guide: Guide, name: str, offset: Any) -> str:
+        self._unique(name)
+        guide.body.add_site(name=name, pos=np.asarray(offset, float), size=[0.008 * self.scale, 0, 0],
+                            rgba=COLOURS["pulley"], group=2)
+        return name
+
+    def _unique(self, name: str) -> None:
+        if name in self._sites:
+            raise ConfigError(f"model layout: duplicate site {name!r}")
+        self._sites.add(name)
+
+    # ------------------------------------------------------------------ bodies
+    def end_effector(self, pos: Any = None) -> str:
+        """The end-effector: a point mass m_p on slide joints ee_x, ee_y[, ee_z] whose positions
+        are P's coordinates, site ``P``; placed at ``pos`` (the reference pose) in qpos0."""
+        mj = self.mj
+        pos = np.zeros(3) if pos is None else self.to3(pos)
+        m = self.mech.end_effector_mass
+        body = self.spec.worldbody.add_body(name="end_effector", pos=pos, mass=m,
+                                            inertia=[1e-6 * m * self.scale**2] * 3)
+        body.explicitinertial = True  # so that the MJCF keeps the mass
+        self._ee_body = body
+        for k, axis in enumerate("xyz"[: self.dim]):
+            ax = np.zeros(3)
+            ax[k] = 1.0
+            name = f"ee_{axis}"
+            body.add_joint(name=name, type=mj.mjtJoint.mjJNT_SLIDE, axis=ax, ref=float(pos[k]))  # qpos = p
+            self.ee_joints.append(name)
+        body.add_geom(name="end_effector", type=mj.mjtGeom.mjGEOM_SPHERE, size=[0.03 * self.scale, 0, 0],
+                      rgba=COLOURS["ee"], contype=0, conaffinity=0, group=1)
+        self._unique("P")
+        body.add_site(name="P", pos=[0, 0, 0], size=[0.01 * self.scale, 0, 0], rgba=COLOURS["ee"])
+        return "P"
+
+    def standoff(self, guide: Guide) -> float:
+        """Distance along the axis from a moving site (at q = 0) to its fixed guide pulley."""
+        return guide.travel + self.clearance
+
+    def guide(self, name: str, origin: Any, axis: Any, mass: float, travel: float, kind: str,
+              home: float = 0.0, rail: tuple[float, float] | None = None) -> Guide:
+        """A body on a slide joint through ``origin`` (q = 0) along ``axis``, at q = ``home`` in
+        the reference configuration (the joint's ``ref``, so that qpos0 is the reference pose);
+        a rail is drawn over ``rail`` = (q_lo, q_hi) (default +-travel). A massless guide gets
+        1e-4 m_p so that MuJoCo can integrate it. Gravity is compensated on guides
+        (``gravcomp``): as in the analytic model, only the end-effector has weight."""
+        mj = self.mj
+        origin, axis = self.to3(origin), unit(self.to3(axis))
+        if mass <= 0:
+            mass = 1e-4 * self.mech.end_effector_mass
+            self.notes.append(f"{name}: zero mass raised to {mass:g} kg")
+        body = self.spec.worldbody.add_body(name=name, pos=origin + home * axis, mass=mass,
+                                            inertia=[1e-6 * mass * self.scale**2] * 3, gravcomp=1.0)
+        body.explicitinertial = True
+        body.add_joint(name=name, type=mj.mjtJoint.mjJNT_SLIDE, axis=axis, ref=float(home))
+        half = 0.025 * self.scale
+        body.add_geom(name=name, type=mj.mjtGeom.mjGEOM_BOX, size=[half, half, half],
+                      rgba=COLOURS["carriage" if kind == "carriage" else "slider"], contype=0,
+                      conaffinity=0, group=1)
+        lo, hi = (-travel - 0.5 * self.clearance, travel + 0.5 * self.clearance) if rail is None else rail
+        self._points += [origin + lo * axis, origin + hi * axis]
+        self.spec.worldbody.add_geom(name=f"{name}_rail", type=mj.mjtGeom.mjGEOM_CAPSULE,
+                                     fromto=np.concatenate([origin + lo * axis, origin + hi * axis]),
+                                     size=[0.004 * self.scale, 0, 0], rgba=COLOURS["rail"],
+                                     contype=0, conaffinity=0, group=1)
+        g = Guide(name, body, origin, axis, float(travel), kind, float(home))
+        self.guides[name] = g
+        return g
+
+    def frame_line(self, a: Any, b: Any) -> None:
+        """A thin static line (the footprint's outline, supports)."""
+        self.spec.worldbody.add_geom(type=self.mj.mjtGeom.mjGEOM_CAPSULE,
+                                     fromto=np.concatenate([self.to3(a), self.to3(b)]),
+                                     size=[0.002 * self.scale, 0, 0], rgba=COLOURS["frame"],
+                                     contype=0, conaffinity=0, group=1)
+
+    # ------------------------------------------------------------------ actuators
+    def servo(self, guide: Guide) -> None:
+        """Position servo on a slider: f = kp (ctrl - q) - kv q_dot, clamped to +-max_actuator_force.
+        (The simulator folds velocity and feed-forward setpoints into ctrl, and switches the
+        same actuator to a pure force actuator in force mode.)"""
+        mj = self.mj
+        cfg = self.mech.config
+        kp, kv, fmax = float(cfg["servo_kp"]), float(cfg["servo_kv"]), float(cfg["max_actuator_force"])
+        act = self.spec.add_actuator(name=guide.name, trntype=mj.mjtTrn.mjTRN_JOINT, target=guide.name)
+        act.gaintype = mj.mjtGain.mjGAIN_FIXED
+        act.gainprm[0] = kp
+        act.biastype = mj.mjtBias.mjBIAS_AFFINE
+        act.biasprm[0], act.biasprm[1], act.biasprm[2] = 0.0, -kp, -kv
+        act.forcelimited = mj.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-fmax, fmax]
+        act.ctrllimited = mj.mjtLimited.mjLIMITED_FALSE
+        self.servos.append(guide.name)
+
+    def spring(self, guide: Guide, preload: float, stiffness: float, anchor: Any | None = None) -> None:
+        """The spring on a carriage: generalised force -(f_o + k delta) on its joint (delta = q),
+        an actuator with an affine bias (so k may be zero or negative). ``anchor`` draws it."""
+        mj = self.mj
+        act = self.spec.add_actuator(name=guide.name, trntype=mj.mjtTrn.mjTRN_JOINT, target=guide.name)
+        act.gaintype = mj.mjtGain.mjGAIN_FIXED
+        act.gainprm[0] = 0.0
+        act.biastype = mj.mjtBias.mjBIAS_AFFINE
+        act.biasprm[0], act.biasprm[1], act.biasprm[2] = -preload, -stiffness, 0.0
+        act.ctrllimited = mj.mjtLimited.mjLIMITED_FALSE
+        self.springs.append(guide.name)
+        if anchor is not None:  # drawn as a tendon without physics
+            a = self.fixed_site(f"{guide.name}_anchor", anchor)
+            b = self.guide_site(guide, f"{guide.name}_hook", np.zeros(3))
+            t = self.spec.add_tendon(name=f"{guide.name}_coil")
+            t.wrap_site(a)
+            t.wrap_site(b)
+            t.width = 0.012 * self.scale
+            t.rgba = COLOURS["spring"]
+
+    # ------------------------------------------------------------------ cables
+    def cable(self, name: str, first_pulley: str | None = None, start: str = "P", **kw: Any) -> CableRoute:
+        """A new cable piece named after the mechanism's cable (tendon ``cable_<name>``). With a
+        ``first_pulley`` it leaves ``start`` (the end-effector site) for it, and its reported length
+        is that free span; without, the route is built from scratch (``span`` and
+        ``elastic_length`` keywords as in :class:`CableRoute`)."""
+        if first_pulley is not None:
+            route = CableRoute(name, self, [start, first_pulley], span=[[start, first_pulley]], **kw)
+        else:
+            route = CableRoute(name, self, **kw)
+        self.cables.append(route)
+        return route
+
+    def ee_site(self, name: str, offset: Any) -> str:
+        """An extra site on the end-effector (a pulley on P)."""
+        self._unique(name)
+        body = self._ee_body
+        body.add_site(name=name, pos=np.asarray(offset, float), size=[0.006 * self.scale, 0, 0], rgba=COLOURS["ee"])
+        return name
+
+    # ------------------------------------------------------------------ finish
+    def finish(self) -> "BuiltModel":
+        """Add tendons and sensors, calibrate the one-sided cables (natural length, stiffness,
+        damping; see the module docstring), return the compiled model and its metadata."""
+        mj = self.mj
+        mech = self.mech
+        names = [c.name for c in self.cables]
+        if names != list(mech.cable_names):
+            raise ConfigError(f"{mech.name}: the model's cables {names} are not the mechanism's {mech.cable_names}")
+        if self.servos != list(mech.actuator_names):
+            raise ConfigError(f"{mech.name}: the model's actuators {self.servos} are not {mech.actuator_names}")
+        if self.springs != list(mech.spring_names):
+            raise ConfigError(f"{mech.name}: the model's springs {self.springs} are not {mech.spring_names}")
+        for c in self.cables:
+            if not c.closed:
+                raise ConfigError(f"cable {c.name}: route not closed")
+        spec = self.spec
+        tendons = []
+        for c in self.cables:
+            t = spec.add_tendon(name=f"cable_{c.name}")
+            for s in c.sites:
+                t.wrap_site(s)
+            t.width = 0.004 * self.scale
+            t.rgba = COLOURS["cable"]
+            t.limited = mj.mjtLimited.mjLIMITED_TRUE  # calibrated below, after a first compile
+            t.range = [0.0, 1e6 * self.scale]
+            tendons.append(t)
+            if c.span is not None:
+                span = spec.add_tendon(name=f"span_{c.name}")
+                for k, branch in enumerate(c.span):
+                    if k:
+                        span.wrap_pulley(1.0)
+                    for site in branch:
+                        span.wrap_site(site)
+                span.rgba = COLOURS["span"]
+        self._sensors()
+        self._camera()
+        model = spec.compile()
+        data = mj.MjData(model)
+        mj.mj_forward(model, data)
+        EA = float(mech.config["cable_stiffness"])
+        c_damp = float(mech.config["cable_damping"])
+        T0 = np.asarray(mech.statics(mech.home).tensions, dtype=float)
+        h = self.timestep
+        cables: list[CableConstants] = []
+        for j, (c, t) in enumerate(zip(self.cables, tendons)):
+            tid = mj.mj_name2id(model, mj.mjtObj.mjOBJ_TENDON, f"cable_{c.name}")
+            L_geom = float(data.ten_length[tid])
+            T_home = max(T0[j], 0.0)
+            if c.elastic_length is None:
+                L_nat = L_geom / (1.0 + T_home / EA)
+                L_el = L_nat
+            else:  # a schematic route: the stiffness belongs to the configured length
+                L_el = float(c.elastic_length)
+                L_nat = L_geom - T_home * L_el / EA
+            k, b = EA / L_el, c_damp / L_el
+            A0 = float(model.tendon_invweight0[tid])
+            one_minus_d = min(1.0 - IMP_MIN, OMEGA_H**2 / (h * h * k * A0))
+            if b > 0:
+                one_minus_d = min(one_minus_d, GAMMA_H / (h * b * A0))
+            d = float(np.clip(1.0 - one_minus_d, IMP_MIN, IMP_MAX))
+            if 1.0 - one_minus_d > IMP_MAX:
+                self.notes.append(f"cable {c.name}: its stretch mode is too stiff for a {h:g} s step "
+                                  f"(EA/L = {k:.3g} N/m); reduce the time step if it rings")
+            t.range = [0.0, L_nat]
+            t.solref_limit = [-(1.0 - d) * A0 * k, -(1.0 - d) * A0 * b]
+            t.solimp_limit = [d, d, 0.001, 0.5, 2.0]
+            cables.append(CableConstants(c.name, L_geom, L_nat, T_home, L_el, k, b, d, A0,
+                                         d / ((1.0 - d) * A0), dict(c.coefficients), c.span is not None))
+        model = spec.compile()
+        return BuiltModel(spec, model, self, cables)
+
+    def _sensors(self) -> None:
+        mj = self.mj
+        S, O = mj.mjtSensor, mj.mjtObj
+        add = self.spec.add_sensor
+        for j in self.ee_joints:
+            add(name=f"{j}_pos", type=S.mjSENS_JOINTPOS, objtype=O.mjOBJ_JOINT, objname=j)
+            add(name=f"{j}_vel", type=S.mjSENS_JOINTVEL, objtype=O.mjOBJ_JOINT, objname=j)
+        for a in self.servos:
+            add(name=f"{a}_pos", type=S.mjSENS_JOINTPOS, objtype=O.mjOBJ_JOINT, objname=a)
+            add(name=f"{a}_vel", type=S.mjSENS_JOINTVEL, objtype=O.mjOBJ_JOINT, objname=a)
+            add(name=f"{a}_force", type=S.mjSENS_ACTUATORFRC, objtype=O.mjOBJ_ACTUATOR, objname=a)
+        for s in self.springs:
+            add(name=f"{s}_pos", type=S.mjSENS_JOINTPOS, objtype=O.mjOBJ_JOINT, objname=s)
+            add(name=f"{s}_force", type=S.mjSENS_ACTUATORFRC, objtype=O.mjOBJ_ACTUATOR, objname=s)
+        for c in self.cables:
+            add(name=f"tension_{c.name}", type=S.mjSENS_TENDONLIMITFRC, objtype=O.mjOBJ_TENDON, objname=f"cable_{c.name}")
+            add(name=f"length_{c.name}", type=S.mjSENS_TENDONPOS, objtype=O.mjOBJ_TENDON, objname=f"cable_{c.name}")
+            if c.span is not None:
+                add(name=f"span_{c.name}", type=S.mjSENS_TENDONPOS, objtype=O.mjOBJ_TENDON, objname=f"span_{c.name}")
+
+    def _camera(self, fovy: float = 45.0) -> None:
+        """The ``overview`` camera: framing the bounding sphere of every fixed point and rail."""
+        spec = self.spec
+        pts = np.array(self._points + [np.zeros(3)])
+        target = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        radius = float(np.max(np.linalg.norm(pts - target, axis=1))) + 0.03 * self.scale
+        distance = radius / np.sin(np.radians(0.5 * fovy)) * 0.95
+        pos = target + distance * unit(self.camera_direction)
+        spec.worldbody.add_camera(name="overview", pos=pos, quat=look_at_quat(pos, target), fovy=fovy)
+        spec.worldbody.add_light(name="sun", pos=target + [0, 0, 2 * distance], dir=[0, 0, -1],
+                                 diffuse=[0.8, 0.8, 0.8], castshadow=False)
+        spec.worldbody.add_light(name="fill", pos=pos, dir=unit(target - pos), diffuse=[0.4, 0.4, 0.4], castshadow=False)
+
+
+@dataclass(frozen=True)
+class CableConstants:
+    """How one cable was calibrated: lengths (m), its tension at P_o (N), EA/L_n (N/m), c/L_n
+    (N s/m), impedance d, A0 = tendon_invweight0, the extra stretch-mode inertia (kg) and dL/dq
+    per guide."""
+
+    name: str
+    length_home: float
+    natural_length: float
+    tension_home: float
+    elastic_length: float
+    stiffness: float
+    damping: float
+    impedance: float
+    invweight0: float
+    stretch_inertia: float
+    coefficients: dict[str, float]
+    has_span: bool
+
+
+@dataclass
+class BuiltModel:
+    spec: Any
+    model: Any
+    builder: ModelBuilder
+    cables: list[CableConstants]
