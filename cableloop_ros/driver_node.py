@@ -117,7 +117,14 @@ class DriverNode(CableloopNode):
 
     @guarded
     def _fast_tick(self) -> None:
-        self.advance(self.steps_per_publish * self.dt)
+        """Free-running physics: step for one publish period of *wall* time, then publish once,
+        so the simulation runs as fast as the host allows and topics come at their wall rates."""
+        budget = self.steps_per_publish * self.dt  # seconds of wall time per publish
+        end = time.perf_counter() + budget
+        while time.perf_counter() < end:
+            self._command()
+            self.sim.step(self.steps_per_publish)
+        self.publish_state()
 
     # -- output ---------------------------------------------------------------------
     def sim_time_ns(self) -> int:
