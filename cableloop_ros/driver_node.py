@@ -29,6 +29,7 @@ DEFAULTS = {
     "marker_rate": 30.0,  # Hz of simulation time
     "frame_id": "world",
     "real_time_factor": 1.0,  # realtime mode: simulated seconds per wall-clock second
+    "fast_publish_rate": 20.0,  # Hz of wall-clock time: how often fast mode publishes
 }
 MODES = ("realtime", "fast", "lockstep")
 
@@ -52,6 +53,7 @@ class DriverNode(CableloopNode):
         self.last_setpoint_stamp = -1
         self.publishes = 0
         self._t0_sim = self.sim.state().time
+        self._stamp_ns = int(round(self._t0_sim * 1e9))
         T = topics
         pub = lambda t: self.create_publisher(t.msg_class, t.name, t.qos)  # noqa: E731
         self._pub_js, self._pub_ten, self._pub_ee = pub(T.JOINT_STATES), pub(T.CABLE_TENSIONS), pub(T.EE_POSITION)
@@ -91,7 +93,7 @@ class DriverNode(CableloopNode):
         if self._setpoint is None:
             return
         t_sp, q, v, f = self._setpoint
-        t = self.sim.state().time
+        t = self.sim.time
         ahead = q if v is None else q + v * max(0.0, t - t_sp)  # extrapolate between set-points
         self.sim.command(ahead, velocity=v, effort=f)
 
@@ -119,20 +121,23 @@ class DriverNode(CableloopNode):
     def _fast_tick(self) -> None:
         """Free-running physics: step for one publish period of *wall* time, then publish once,
         so the simulation runs as fast as the host allows and topics come at their wall rates."""
-        budget = self.steps_per_publish * self.dt  # seconds of wall time per publish
-        end = time.perf_counter() + budget
+        end = time.perf_counter() + 1.0 / self.params["fast_publish_rate"]
+        chunk = max(self.steps_per_publish, int(round(0.05 / self.dt)))  # 50 ms of physics per call
         while time.perf_counter() < end:
             self._command()
-            self.sim.step(self.steps_per_publish)
+            self.sim.step(chunk)
         self.publish_state()
 
     # -- output ---------------------------------------------------------------------
     def sim_time_ns(self) -> int:
-        return int(round(self.sim.state().time * 1e9))
+        """Simulation time of the latest published state. Safe from any thread: MjData is only
+        touched by the executor thread that steps it."""
+        return self._stamp_ns
 
     def publish_state(self) -> None:
         m, st = self.mech, self.sim.state()
         stamp = int(round(st.time * 1e9))
+        self._stamp_ns = stamp
         self._pub_clock.publish(topics.CLOCK.msg_class(clock=time_msg(stamp)))
         pos = np.concatenate([st.actuator_positions, st.spring_deformations, st.ee_position])
         vel = np.concatenate([st.actuator_velocities, np.zeros(len(m.spring_names)), st.ee_velocity])

@@ -115,12 +115,14 @@ class KinematicsNode(CableloopNode):
     def _here(self) -> str:
         return "(" + ", ".join(f"{x:.4g}" for x in self.generator.p) + ")"
 
-    def _apply_inputs(self, t: float) -> None:
+    def _apply_inputs(self, t: float) -> list[tuple]:
+        """Apply queued inputs; returns the statuses to report (after the set-points are out)."""
         pending, self._pending = self._pending, []
+        reports: list[tuple] = []
         for kind, value in pending:
             if kind == "payload":
                 self.generator.set_payload(value)
-                self.report("payload", "OK", f"expected payload {value.tolist()} N")
+                reports.append(("payload", "OK", f"expected payload {value.tolist()} N"))
             elif kind == "twist":
                 self.generator.set_twist(value, t)
             else:
@@ -131,7 +133,8 @@ class KinematicsNode(CableloopNode):
                 if res.rejection is not None and res.rejection.where is not None:
                     values["where"] = res.rejection.where.tolist()
                 level = "OK" if res.accepted and not res.clamped else "WARN"
-                self.report("goal", level, res.message if res.accepted else f"{res.message}; holding {self._here()}", values)
+                reports.append(("goal", level, res.message if res.accepted else f"{res.message}; holding {self._here()}", values))
+        return reports
 
     def _on_state(self, msg) -> None:
         now = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -153,18 +156,20 @@ class KinematicsNode(CableloopNode):
         t = stamp * 1e-9
         dt = self.period if self._last_t is None or t <= self._last_t else t - self._last_t
         self._last_t = t
-        self._apply_inputs(t)
+        reports = self._apply_inputs(t)
         was_stopped = self.generator.teleop.stopped_at_boundary
         sp = self.generator.update(t, dt)
         if self.generator.teleop.stopped_at_boundary and not was_stopped:
-            self.report("teleop", "WARN", f"teleop braked at the workspace boundary near {self._here()}")
+            reports.append(("teleop", "WARN", f"teleop braked at the workspace boundary near {self._here()}"))
         m = self.mech
-        self._pub_target.publish(point_stamped(sp.position, self.frame, stamp))
         self._pub_set.publish(joint_state(m.actuator_names, sp.actuator_positions, sp.actuator_velocities,
-                                          sp.actuator_forces, stamp))
+                                          sp.actuator_forces, stamp))  # first: the driver waits for it
+        self._pub_target.publish(point_stamped(sp.position, self.frame, stamp))
         self._pub_ten.publish(joint_state(m.cable_names, sp.cable_lengths, None, sp.tensions, stamp))
         if m.spring_names:
             self._pub_spr.publish(joint_state(m.spring_names, sp.spring_deformations, None, sp.spring_forces, stamp))
+        for report in reports:
+            self.report(*report)
         self.last_setpoint = sp
         self.cycles += 1
 

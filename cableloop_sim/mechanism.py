@@ -323,7 +323,7 @@ class Mechanism:
         if not np.all(np.isfinite(box)):
             raise InputError("f_ext_box is not finite")
         grid = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), axis=-1).reshape(-1, self.dof)
-        return grid
+        return np.unique(grid, axis=0)  # a single force (lo = hi) is one corner, not 2^dof
 
     def _in_workspace(self, P: np.ndarray, corners: np.ndarray, f_min: float) -> np.ndarray:
         """Default: -f_ext (plus weight) inside the cable force set at every corner."""

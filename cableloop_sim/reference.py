@@ -114,14 +114,25 @@ class ReferenceGenerator:
         return self.evaluate(t)
 
     def evaluate(self, t: float) -> Setpoint:
+        """The model at the present reference. The state is kept valid by construction (goals and
+        teleop are checked), so the families' batch hooks are called directly: this runs every cycle."""
         m = self.mech
-        ik = m.inverse_kinematics(self.p)
-        dyn = m.dynamics(self.p, self.v, self.a, self.payload, f_min=self.limits.f_min)
-        springs = ik.springs if m.spring_names else np.zeros(0)
-        spring_forces = dyn.spring_forces if m.spring_names else np.zeros(0)
-        return Setpoint(t, self.p.copy(), self.v.copy(), self.a.copy(), ik.actuators, m.jacobian(self.p) @ self.v,
-                        dyn.actuator_forces, ik.cable_lengths, dyn.tensions, springs, spring_forces,
-                        bool(dyn.feasible))
+        P, V, A = self.p[None], self.v[None], self.a[None]
+        q, delta, lengths = m._ik(P)
+        out = m._dynamics(P, V, A, m._forces(self.payload, 1))
+        tensions, f_m, f_s = out[0][0], out[1][0], out[2]
+        if not (np.all(np.isfinite(tensions)) and np.all(np.isfinite(q))):
+            from .errors import SolverError
+            raise SolverError(f"the model is not finite at the reference {_fmt(self.p)}")
+        feasible = bool(np.all(tensions >= self.limits.f_min - 1e-9 * (1 + np.abs(tensions))))
+        if f_s is not None:
+            feasible &= bool(np.all(f_s >= 0))
+        if len(out) > 3:
+            feasible &= bool(out[3][0])
+        qdot = m._jacobian(P)[0] @ self.v
+        empty = np.zeros(0)
+        return Setpoint(t, self.p.copy(), self.v.copy(), self.a.copy(), q[0], qdot, f_m, lengths[0], tensions,
+                        empty if delta is None else delta[0], empty if f_s is None else f_s[0], feasible)
 
     def explain(self, p) -> Rejection:
         return explain(self.mech, np.asarray(p, float), self.payload, self.limits.f_min)

@@ -99,11 +99,16 @@ class Limits:
 
 def _path_ok(mech: Mechanism, P: np.ndarray, V: np.ndarray, A: np.ndarray, f_ext: np.ndarray | None,
              limits: Limits) -> np.ndarray:
-    """Per sample: inside the workspace for the payload and dynamically taut."""
-    ok = mech.in_workspace(P, None if f_ext is None else np.stack([f_ext, f_ext]), limits.f_min)
-    if np.any(ok):
-        dyn = mech.dynamics(P[ok], V[ok], A[ok], f_ext, f_min=limits.f_min)
-        ok[ok] = np.atleast_1d(dyn.feasible)
+    """Per sample (inside the footprint): every cable taut, and no spring pushing, along the motion
+    with the payload (the goal itself is checked statically by the caller). Calls the family's
+    batch hook directly: the samples are already validated, and this runs on every goal."""
+    out = mech._dynamics(P, V, A, mech._forces(f_ext, P.shape[0]))
+    t, f_s = out[0], out[2]
+    ok = np.all(t >= limits.f_min - 1e-9 * (1.0 + np.abs(t)), axis=1)
+    if f_s is not None:
+        ok &= np.all(f_s >= 0, axis=1)
+    if len(out) > 3:
+        ok &= out[3]
     return ok
 
 
@@ -125,8 +130,9 @@ def plan_move(mech: Mechanism, p0, v0, a0, goal, limits: Limits, t0: float = 0.0
     T_lo = max(1.875 * dist / limits.max_velocity, np.sqrt(5.7735 * dist / limits.max_acceleration),
                speed / limits.max_acceleration, 1e-3)
     tau = np.linspace(0.0, 1.0, limits.samples)
-    for lo_factor in (1.0, 2.0, 4.0, 8.0, 16.0, 32.0):  # up to 64 T_lo
-        grid = T_lo * lo_factor * np.geomspace(1.0, 2.0, 13)[:-1]  # 6 % steps
+    # T_lo alone first: from rest, with the motion limits binding, it is usually admissible
+    for lo_factor in (None, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0):  # up to 64 T_lo
+        grid = np.array([T_lo]) if lo_factor is None else T_lo * lo_factor * np.geomspace(1.0, 2.0, 13)[:-1]
         ok = _admissible_batch(mech, p0, v0, a0, goal, grid, tau, f, limits)
         if ok.any():
             T = float(grid[int(np.argmax(ok))])

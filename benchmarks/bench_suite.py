@@ -1,0 +1,93 @@
+"""Speed of the node suite (issue 4). Prints figures; asserts nothing.
+
+- goal-to-set-point latency in process (p50, p99): a goal published by a client node until the
+  first ``/cableloop/slider_setpoints`` computed from it arrives back at that node;
+- the driver's achieved real-time factor at 1 kHz physics with every topic published, in
+  real-time mode (target: holds 1.0) and in fast mode against the bare ``Simulator`` on the same
+  model (target: >= 0.8 of it).
+Targets: p99 < 2 ms.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from cableloop_ros.probe import Probe  # noqa: E402
+from cableloop_ros.suite import Suite, SuiteConfig  # noqa: E402
+from cableloop_sim import load_mechanism  # noqa: E402
+from cableloop_sim.physics import Simulator  # noqa: E402
+from msgs_py import topics  # noqa: E402
+
+MECH = "planar_symmetric"
+
+
+def latency(n: int = 200, interval: float = 0.03) -> np.ndarray:
+    """Latencies (s) of ``n`` goals sent ``interval`` apart (short: each interrupts a move)."""
+    suite = Suite(SuiteConfig(mechanism=MECH, mode="realtime", domain_id=95)).start()
+    try:
+        kin = suite["kinematics"]
+        probe = suite.add_node(Probe(context=suite.context, watch=(topics.SLIDER_SETPOINTS,)))
+        sent: dict[str, float] = {}
+        out: list[float] = []
+
+        def on(topic: str, msg) -> None:
+            if "t" in sent and kin.last_goal_cycle_ns is not None:
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                if stamp == kin.last_goal_cycle_ns and kin.last_goal_cycle_ns != sent.get("seen"):
+                    out.append(time.perf_counter() - sent["t"])
+                    sent["seen"] = kin.last_goal_cycle_ns
+        probe.listen(on)
+        suite.spin_background()
+        time.sleep(1.0)
+        goals = ([0.02, 0.01], [0.03, -0.01])
+        for i in range(n):
+            sent["t"] = time.perf_counter()
+            probe.publish_goal(goals[i % 2])
+            time.sleep(interval)
+        return np.array(out)
+    finally:
+        suite.stop()
+
+
+def suite_rtf(mode: str, wall: float) -> float:
+    suite = Suite(SuiteConfig(mechanism=MECH, mode=mode, domain_id=96 if mode == "realtime" else 97)).start()
+    try:
+        suite.spin_background()
+        time.sleep(0.5)
+        t0, s0 = time.perf_counter(), suite.sim_time_ns
+        time.sleep(wall)
+        return (suite.sim_time_ns - s0) * 1e-9 / (time.perf_counter() - t0)
+    finally:
+        suite.stop()
+
+
+def bare_rtf(seconds: float = 3.0) -> float:
+    sim = Simulator(load_mechanism(MECH))
+    sim.reset()
+    t0 = time.perf_counter()
+    steps = int(round(seconds / sim.timestep))
+    for _ in range(steps // 1000):
+        sim.step(1000)
+    return steps * sim.timestep / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    for what, n, interval in (("from rest", 60, 0.6), ("while moving", 200, 0.03)):
+        lat = latency(n, interval) * 1e3
+        print(f"goal-to-set-point latency in process, goals {what} ({len(lat)}): p50 {np.percentile(lat, 50):.2f} ms, "
+              f"p99 {np.percentile(lat, 99):.2f} ms, max {lat.max():.2f} ms (target p99 < 2 ms)")
+    rt = suite_rtf("realtime", 8.0)
+    print(f"driver, real-time mode, 1 kHz physics, all topics: real-time factor {rt:.3f} (target 1.0)")
+    fast = suite_rtf("fast", 5.0)
+    bare = bare_rtf()
+    print(f"driver, fast mode: {fast:.1f}x real time; bare Simulator on the same model: {bare:.1f}x; "
+          f"ratio {fast / bare:.2f} (target >= 0.8)")
+
+
+if __name__ == "__main__":
+    main()
