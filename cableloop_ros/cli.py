@@ -91,9 +91,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         if mode == "lockstep":
             suite.before_cycle(feeder.hook(suite))
             t_end = duration
-            while suite.sim_time_ns * 1e-9 < t_end and not suite._stop.is_set():
+            while suite.sim_time_ns * 1e-9 < t_end and not suite.stopping:
                 suite.advance(min(0.2, t_end - suite.sim_time_ns * 1e-9))
-            suite._drain(0.1)
+            suite.drain(0.1)
         else:
             suite.spin(should_stop=lambda: suite.sim_time_ns * 1e-9 >= duration)
         threshold = float(suite["monitor"].slack.threshold)

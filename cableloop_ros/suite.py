@@ -82,6 +82,8 @@ class Suite:
         self.extra_nodes: list[Node] = []
         self.domain_id = self.config.domain_id
         self._hooks: list[Callable[[int], None]] = []
+        self._inputs_published = 0  # lock-step: inputs sent to the kinematics node so far
+        self._driver_inputs = 0  # lock-step: inputs sent to the driver so far
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self.recorder: Any = None  # a RecorderProcess when "recorder" is among the nodes
@@ -165,9 +167,9 @@ class Suite:
         while time.monotonic() < deadline:
             if all(any(i.node_name == "cableloop_recorder" for i in probe.get_subscriptions_info_by_topic(n))
                    for n in wanted):
-                self._drain(0.05)  # discovery seen: give the matching a moment
+                self.drain(0.05)  # discovery seen: give the matching a moment
                 return
-            self._drain(0.02)
+            self.drain(0.02)
         raise SuiteError(f"the recorder did not join domain {self.domain_id} within {timeout:g} s")
 
     def add_node(self, node: Node) -> Node:
@@ -185,7 +187,7 @@ class Suite:
             self._thread.join(timeout=5.0)
             self._thread = None
         if self.executor is not None and self.recorder is not None:
-            self._drain(0.05)
+            self.drain(0.05)
         for node in [*self.extra_nodes, *reversed(list(self.nodes.values()))]:
             try:
                 if self.executor is not None:
@@ -240,7 +242,7 @@ class Suite:
                 raise SuiteError(f"timed out after {timeout:g} s waiting for {what}")
             self.executor.spin_once(timeout_sec=0.001)
 
-    def _drain(self, seconds: float) -> None:
+    def drain(self, seconds: float) -> None:
         """Spin for a short wall-clock window so that pending messages are delivered."""
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -269,6 +271,11 @@ class Suite:
     def request_stop(self) -> None:
         self._stop.set()
 
+    @property
+    def stopping(self) -> bool:
+        """True once :meth:`request_stop` (or SIGINT/SIGTERM via :func:`install_signal_handlers`) was called."""
+        return self._stop.is_set()
+
     # -- lock-step ------------------------------------------------------------------
     def before_cycle(self, hook: Callable[[int], None]) -> None:
         """Call ``hook(t_ns)`` at the start of every lock-step cycle (inputs due at time t)."""
@@ -280,7 +287,7 @@ class Suite:
             raise SuiteError("advance() needs mode='lockstep'")
         kin, drv = self.nodes.get("kinematics"), self["driver"]
         period = kin.period if kin is not None else drv.steps_per_publish * drv.dt
-        self._drain(0.003)  # messages published by the caller since the last advance
+        self.drain(0.003)  # messages published by the caller since the last advance
         for _ in range(max(1, int(round(seconds / period)))):
             self.cycle(period, timeout)
 
@@ -294,7 +301,7 @@ class Suite:
             self.spin_pending(kin)
             kin.cycle(now_ns=t)
             self.wait_until(lambda: drv.last_setpoint_stamp >= t, timeout, "the set-point to reach the driver")
-        expected = getattr(self, "_driver_inputs", 0)
+        expected = self._driver_inputs
         if expected:
             self.wait_until(lambda: drv.inputs_received >= expected, timeout, "inputs to reach the driver")
         drv.advance(period)
@@ -305,17 +312,17 @@ class Suite:
 
     def spin_pending(self, kin: Node) -> None:
         """Deliver inputs published so far to the kinematics node (counted by its publishers' side)."""
-        expected = getattr(self, "_inputs_published", 0)
+        expected = self._inputs_published
         if expected:
             self.wait_until(lambda: kin.inputs_received >= expected, 5.0, "inputs to reach the kinematics node")
 
     def count_driver_input(self, n: int = 1) -> None:
         """Tell the lock-step loop that n more inputs (disturbances) were published for the driver."""
-        self._driver_inputs = getattr(self, "_driver_inputs", 0) + n
+        self._driver_inputs += n
 
     def count_input(self, n: int = 1) -> None:
         """Tell the lock-step loop that n more inputs (goal/twist/payload) were published for it."""
-        self._inputs_published = getattr(self, "_inputs_published", 0) + n
+        self._inputs_published += n
 
 
 def install_signal_handlers(suite: Suite) -> None:

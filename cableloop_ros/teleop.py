@@ -63,7 +63,7 @@ def run_teleop(args: argparse.Namespace) -> int:
     print(HELP, flush=True)
     try:
         last = 0.0
-        while not keys.quit and not suite._stop.is_set():
+        while not keys.quit and not suite.stopping:
             key = _read_key(0.05)
             if key:
                 keys.press(key)

@@ -67,7 +67,7 @@ class SuiteHandle:
     def settle(self) -> None:
         """Let the nodes discover each other and run a few cycles."""
         if self.lockstep:
-            self.suite._drain(0.05)
+            self.suite.drain(0.05)
             self.suite.advance(0.02)
         else:
             time.sleep(0.3)
@@ -188,7 +188,7 @@ class SuiteHandle:
     def idle(self, wall_seconds: float) -> None:
         """Spin without advancing simulated time (wall-clock checks such as staleness run)."""
         if self.lockstep:
-            self.suite._drain(wall_seconds)
+            self.suite.drain(wall_seconds)
         else:
             time.sleep(wall_seconds)
 

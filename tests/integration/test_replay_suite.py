@@ -56,9 +56,9 @@ def run_lockstep(mech: str, source, seconds: float, bag_dir: Path | None = None)
         probe = suite.add_node(Probe(context=suite.context, watch=(topics.SLIDER_SETPOINTS, topics.TARGET)))
         feeder = suite.add_node(GoalFeeder(source, suite.mech.dof, timer=False, context=suite.context))
         suite.before_cycle(feeder.hook(suite))
-        suite._drain(0.05)
+        suite.drain(0.05)
         suite.advance(seconds)
-        suite._drain(0.05)
+        suite.drain(0.05)
         setpoints = {time_ns(m.header.stamp): np.array(m.position) for m in probe.messages(topics.SLIDER_SETPOINTS.name)}
         bag = suite.bag_path
     finally:
@@ -118,9 +118,9 @@ def test_replaying_a_sample_bag_drives_a_fresh_suite_through_the_same_goals():
         probe = suite.add_node(Probe(context=suite.context, watch=(topics.TARGET,)))
         feeder = suite.add_node(GoalFeeder(source, suite.mech.dof, timer=False, context=suite.context))
         suite.before_cycle(feeder.hook(suite))
-        suite._drain(0.05)
+        suite.drain(0.05)
         suite.advance(duration)
-        suite._drain(0.05)
+        suite.drain(0.05)
         path = np.array([[m.point.x, m.point.y, m.point.z] for m in probe.messages(topics.TARGET.name)])
     finally:
         suite.stop()
