@@ -301,14 +301,15 @@ class Mechanism:
         so the corners suffice, App. A). Poses outside the footprint are simply not in it."""
         P, single = as_batch(p, self.dof, "p")
         f_min = finite_scalar(f_min, "f_min", minimum=0.0)
-        corners = self._box_corners(f_ext_box)
+        corners = self.box_corners(f_ext_box)
         inside = self.footprint.contains(P)
         out = np.zeros(P.shape[0], dtype=bool)
         if np.any(inside):
             out[inside] = self._in_workspace(P[inside], corners, f_min)
         return bool(out[0]) if single else out
 
-    def _box_corners(self, f_ext_box: Any) -> np.ndarray:
+    def box_corners(self, f_ext_box: Any) -> np.ndarray:
+        """The corners of an external-force box (scalar, (dof,) half-widths or (2, dof) corners), unique."""
         if f_ext_box is None:
             return np.zeros((1, self.dof))
         box = np.asarray(f_ext_box, dtype=float)

@@ -14,6 +14,7 @@ FAMILIES: dict[str, str] = {
     "planar_spring_loaded_symmetric": "cableloop_sim.families.spring_loaded:PlanarSymmetric",
     "spatial_spring_loaded_symmetric": "cableloop_sim.families.spring_loaded:SpatialSymmetric",
     "planar_spring_loaded_nonsymmetric": "cableloop_sim.families.spring_loaded:PlanarNonSymmetric",
+    "planar_spool_spring": "cableloop_sim.families.spring_loaded:PlanarSpoolSpring",
     "planar_spool": "cableloop_sim.families.spool:PlanarSpool",
     "spatial_spool": "cableloop_sim.families.spool:SpatialSpool",
     "planar_three_loop": "cableloop_sim.families.three_loop:ThreeLoopSlider",

@@ -241,7 +241,7 @@ def test_workspace_corner_check_equals_the_force_set_containment(rng):
     p = random_poses(mech, 400, rng, shrink=1.0)
     box = [8.0, 5.0]
     fast = mech.in_workspace(p, box, f_min=1.0)
-    generic = super(type(mech), mech)._in_workspace(p, mech._box_corners(box), 1.0)
+    generic = super(type(mech), mech)._in_workspace(p, mech.box_corners(box), 1.0)
     assert np.array_equal(fast, generic)
     assert 0 < fast.sum() < len(p)  # the check is not trivially all-in or all-out
 

@@ -190,6 +190,7 @@ class SpringLoadedLoops(Mechanism):
 
 SYMMETRIC = (-1.0, 2.0, 1.0, 2.0)  # Eqs. (3.24)/(3.25): 2 delta - l_m = n_a, 2 delta + l_m = n_b
 NON_SYMMETRIC = (-1.0, 0.0, 1.0, 2.0)  # Eqs. (3.2)/(3.3): -l_m = n_a, l_m + 2 delta = n_b
+SPOOL_SPRING = (-1.0, 0.0, 0.0, 1.0)  # Fig. 3.1(a): a spool reels n_a in, a spring takes n_b
 
 
 class PlanarSymmetric(RectangleLayout, SpringLoadedLoops):
@@ -216,4 +217,14 @@ class PlanarNonSymmetric(RectangleLayout, SpringLoadedLoops):
 
     family = "planar_spring_loaded_nonsymmetric"
     routing = NON_SYMMETRIC
+    schema = {**RectangleLayout.layout_schema, **SPRING_SCHEMA}
+
+
+class PlanarSpoolSpring(RectangleLayout, SpringLoadedLoops):
+    """The first concept of Sec. 3.2 (Fig. 3.1a, workspace Fig. 3.2): a spool on each A_i cable and
+    a spring in line with each B_i cable, so f_b = f_s = f_o + k n_b and f_m = f_a. With k = 0 its
+    workspace is that of the non-symmetric mechanism (Figs. 3.2a and 3.8a)."""
+
+    family = "planar_spool_spring"
+    routing = SPOOL_SPRING
     schema = {**RectangleLayout.layout_schema, **SPRING_SCHEMA}

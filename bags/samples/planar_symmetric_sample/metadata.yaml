@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 6077602881
+    nanoseconds: 6177762099
   starting_time:
-    nanoseconds_since_epoch: 1797163979713640588
+    nanoseconds_since_epoch: 1797165730122811800
   message_count: 11714
   topics_with_message_count:
     - topic_metadata:
@@ -301,9 +301,9 @@ rosbag2_bagfile_information:
   files:
     - path: planar_symmetric_sample_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797163979713640588
+        nanoseconds_since_epoch: 1797165730122811800
       duration:
-        nanoseconds: 6077602881
+        nanoseconds: 6177762099
       message_count: 11714
   custom_data:
     cableloop.mechanism: planar_symmetric

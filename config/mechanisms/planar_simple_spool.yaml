@@ -1,0 +1,27 @@
+# The first concept of thesis Sec. 3.2 (Fig. 3.1a, workspace Fig. 3.2): a spool on each A_i cable and
+# a preloaded spring in line with each B_i cable. Shown to motivate the loop mechanisms of ch. 3.
+mechanism: planar_simple_spool
+family: planar_spool_spring
+description: Planar 2-DOF concept of Sec. 3.2 (Fig. 3.1a), a spool and a spring per cable pair
+geometry:
+  half_width: 0.25
+  half_height: 0.25
+springs:
+  preload: 40.0           # f_o, N
+  stiffness: 0.0          # k, N/m
+masses:
+  end_effector_mass: 0.5
+  actuator_mass: 0.05
+  carriage_mass: 0.005
+cables:
+  min_tension: 1.0
+  max_tension: 100.0
+  cable_stiffness: 2.0e4
+  cable_damping: 50.0
+actuators:
+  max_actuator_force: 60.0
+  servo_kp: 2000.0
+  servo_kv: 40.0
+simulation:
+  gravity: false
+  timestep: 0.001

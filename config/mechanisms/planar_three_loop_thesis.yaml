@@ -1,0 +1,37 @@
+# The example geometry of thesis Sec. 2.7 (Fig. 2.4) for the 3-loop mechanism of ch. 2: pulleys by
+# pairs at the vertices [-6,0], [6,0], [0,6 sqrt3] of an equilateral triangle of side 12 (the
+# thesis's units), loop i along edge i, sliders on the outward normals through the edge midpoints.
+# Used by the ch. 2 analyses; the desk-sized robot is planar_three_loop.
+mechanism: planar_three_loop_thesis
+family: planar_three_loop
+description: The thesis's example geometry of the 3-loop mechanism (Sec. 2.7, Fig. 2.4), triangle of side 12 m
+geometry:
+  pulleys:                 # pairs at the vertices [-6,0], [6,0], [0,6 sqrt3] (Sec. 2.7), m
+    - [[-6.0, 0.0], [6.0, 0.0]]
+    - [[6.0, 0.0], [0.0, 10.392304845413264]]
+    - [[0.0, 10.392304845413264], [-6.0, 0.0]]
+  guide_origins:           # R_i, midpoints of the edges
+    - [0.0, 0.0]
+    - [3.0, 5.196152422706632]
+    - [-3.0, 5.196152422706632]
+  guide_directions:        # s_i, outward normals of the edges
+    - [0.0, -1.0]
+    - [0.8660254037844387, 0.5]
+    - [-0.8660254037844387, 0.5]
+  home: [0.0, 3.464101615137755]   # the centroid
+  home_extensions: [10.0, 10.0, 10.0]
+masses:
+  end_effector_mass: 0.5   # m_p, kg
+  actuator_mass: 0.1       # m_m, each slider, kg
+cables:
+  min_tension: 1.0         # f_min: the tension distribution keeps every loop at >= this, N
+  max_tension: 100.0       # loop rating, N
+  cable_stiffness: 2.0e4   # EA, N
+  cable_damping: 50.0      # axial damping per unit strain rate, N s
+actuators:
+  max_actuator_force: 150.0  # N (f_B = -t_i s_i^T(v_i1 + v_i2), |s_i^T(v_i1 + v_i2)| < 2)
+  servo_kp: 2000.0           # N/m
+  servo_kv: 40.0             # N s/m
+simulation:
+  gravity: false           # horizontal plane
+  timestep: 0.001          # s
