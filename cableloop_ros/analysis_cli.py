@@ -73,7 +73,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                 return 2
             return 0
         from cableloop_sim.report import run_analysis
-        from cableloop_sim.report.core import parse_overrides
+        from cableloop_sim.config import parse_overrides
         from cableloop_sim.report.progress import Progress
         parser, a = _analysis_parser(args.analysis)
         ns = parser.parse_args(args.rest)
@@ -117,7 +117,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_design(args: argparse.Namespace) -> int:
     try:
         from cableloop_sim.design import DesignProblem, design, design_figure
-        from cableloop_sim.report.core import parse_overrides
+        from cableloop_sim.config import parse_overrides
         from cableloop_sim.report.progress import Progress
         problem = DesignProblem(mechanism=args.mechanism, payload=tuple(_floats(args.payload, "--payload")),
                                 max_actuator_force=_floats([args.max_actuator_force], "--max-actuator-force")[0],

@@ -15,24 +15,10 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Sequence
 
 from cableloop_sim import DEFAULT_MECHANISM, CableloopError, available_mechanisms
-
-
-def _parse_value(text: str) -> Any:
-    import yaml
-    return yaml.safe_load(text)
-
-
-def _overrides(items: Sequence[str]) -> dict[str, Any]:
-    out = {}
-    for item in items or ():
-        if "=" not in item:
-            raise CableloopError(f"--set expects NAME=VALUE, got {item!r}")
-        k, v = item.split("=", 1)
-        out[k.strip()] = _parse_value(v)
-    return out
+from cableloop_sim.config import parse_overrides
 
 
 def _domain(args: argparse.Namespace) -> int:
@@ -70,7 +56,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     mode = "lockstep" if args.fast else "realtime"
     nodes = ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
     params = args.params or default_params_file()
-    suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=_overrides(args.set),
+    suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=params, mode=mode, domain_id=_domain(args), bag_dir=args.bag,
                               run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)}))
     mech = suite.mech

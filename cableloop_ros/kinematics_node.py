@@ -11,9 +11,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-import rclpy
-
 from cableloop_sim.reference import ReferenceGenerator
 from cableloop_sim.trajectory import Limits
 from msgs_py import topics

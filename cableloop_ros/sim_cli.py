@@ -12,43 +12,18 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any, Callable
 
 from cableloop_sim import DEFAULT_MECHANISM
+from cableloop_sim.config import parse_overrides
 from cableloop_sim.errors import CableloopError
-
-
-def _guarded(handler: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
-    def run(args: argparse.Namespace) -> int:
-        try:
-            return handler(args)
-        except CableloopError as err:
-            print(f"cableloop sim: error: {err}", file=sys.stderr)
-            return 1
-    run.__name__ = handler.__name__
-    run.__doc__ = handler.__doc__
-    return run
-
-
-def _overrides(items: list[str]) -> dict[str, Any]:
-    import yaml
-
-    out: dict[str, Any] = {}
-    for item in items or ():
-        if "=" not in item:
-            raise CableloopError(f"--set expects NAME=VALUE, got {item!r}")
-        key, value = item.split("=", 1)
-        out[key.strip()] = yaml.safe_load(value)
-    return out
 
 
 def _mechanism(args: argparse.Namespace):
     from cableloop_sim import load_mechanism
 
-    return load_mechanism(args.mechanism, **_overrides(args.set))
+    return load_mechanism(args.mechanism, **parse_overrides(args.set))
 
 
-@_guarded
 def cmd_export_xml(args: argparse.Namespace) -> int:
     """Write the mechanism's MuJoCo model as MJCF."""
     from cableloop_sim.physics import export_xml
@@ -65,7 +40,6 @@ def cmd_export_xml(args: argparse.Namespace) -> int:
     return 0
 
 
-@_guarded
 def cmd_render(args: argparse.Namespace) -> int:
     """Settle the robot at a pose (home by default) and write a PNG."""
     from cableloop_sim.physics import Simulator

@@ -46,12 +46,14 @@ class KeyMap:
 
 
 def run_teleop(args: argparse.Namespace) -> int:
-    from .cli import _domain, _overrides, default_params_file
+    from cableloop_sim.config import parse_overrides
+
+    from .cli import _domain, default_params_file
     from .probe import Probe
     from .suite import Suite, SuiteConfig, install_signal_handlers
 
     nodes = [] if args.attach else ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
-    suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=_overrides(args.set),
+    suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=args.params or default_params_file(), mode="realtime",
                               domain_id=_domain(args), bag_dir=args.bag, metadata={"goal_source": "teleop"}))
     suite.start()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+from typing import Iterable
 import os
 import re
 from dataclasses import dataclass, field
@@ -293,3 +294,28 @@ def apply_overrides(data: dict[str, Any], schema: Schema, overrides: Mapping[str
                 data[section] = {}
             data[section][target] = value
     return data
+
+
+def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
+    """``["preload=2", "stiffness=-1"]`` -> ``{"preload": 2.0, "stiffness": -1.0}`` (YAML values)."""
+    import yaml
+    out: dict[str, Any] = {}
+    for item in items or ():
+        if not isinstance(item, str) or "=" not in item:
+            raise ConfigError(f"--set expects NAME=VALUE, got {item!r}")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", key):
+            raise ConfigError(f"--set {item!r}: {key!r} is not a parameter name")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"--set {item!r}: the value is not readable ({exc})") from exc
+        if isinstance(value, str) and value.strip().lower() in ("nan", "inf", "-inf", "+inf", "infinity"):
+            value = float(value)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"--set {item!r}: {key} must be finite")
+        if value is None:
+            raise ConfigError(f"--set {item!r}: {key} has no value")
+        out[key] = value
+    return out

@@ -20,7 +20,7 @@ import numpy as np
 
 from ._arrays import as_batch, broadcast_rows, finite_scalar, require_finite, unbatch
 from .config import COMMON_SCHEMA, MechanismConfig, Schema, merge_schema
-from .errors import InputError, NotApplicableError, SolverError, WorkspaceError
+from .errors import InputError, NotApplicableError, SolverError
 from .geometry import Footprint
 from .zonotope import Zonotopes
 

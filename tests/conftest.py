@@ -18,3 +18,25 @@ settings.load_profile("cableloop")
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def ros_context():
+    """``ros_context(domain_id)`` -> an initialised rclpy Context of its own (domain ids 60..79
+    belong to the msgs and bag tests), shut down after the test."""
+    import rclpy
+    from rclpy.context import Context
+
+    contexts = []
+
+    def make(domain_id: int) -> Context:
+        assert 60 <= domain_id <= 79
+        context = Context()
+        rclpy.init(context=context, domain_id=domain_id)
+        contexts.append(context)
+        return context
+
+    yield make
+    for context in contexts:
+        if context.ok():
+            rclpy.shutdown(context=context)

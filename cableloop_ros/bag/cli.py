@@ -6,11 +6,8 @@ the exit code). Bag errors print one line on stderr and return 1, without a trac
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from typing import Any, Callable
-
-from cableloop_sim.errors import CableloopError
+from typing import Any
 
 from .export import export_csv
 from .info import bag_info, format_info
@@ -18,26 +15,12 @@ from .recover import rebuild_metadata
 from .replay import Replayer, parse_remaps
 
 
-def _guarded(handler: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
-    def run(args: argparse.Namespace) -> int:
-        try:
-            return handler(args)
-        except CableloopError as err:
-            print(f"cableloop: error: {err}", file=sys.stderr)
-            return 1
-    run.__name__ = handler.__name__
-    run.__doc__ = handler.__doc__
-    return run
-
-
-@_guarded
 def cmd_bag_info(args: argparse.Namespace) -> int:
     """Print a bag's topics, counts, duration, mechanism and completeness."""
     print(format_info(bag_info(args.bag)))
     return 0
 
 
-@_guarded
 def cmd_bag_export(args: argparse.Namespace) -> int:
     """Write one CSV per topic."""
     for topic, path in export_csv(args.bag, args.csv).items():
@@ -45,7 +28,6 @@ def cmd_bag_export(args: argparse.Namespace) -> int:
     return 0
 
 
-@_guarded
 def cmd_bag_rebuild(args: argparse.Namespace) -> int:
     """Regenerate metadata.yaml (repairing a bag cut short)."""
     info = rebuild_metadata(args.bag)
@@ -54,7 +36,6 @@ def cmd_bag_rebuild(args: argparse.Namespace) -> int:
     return 0
 
 
-@_guarded
 def cmd_replay(args: argparse.Namespace) -> int:
     """Republish a bag with its recorded timing until it ends (or forever with --loop)."""
     import rclpy

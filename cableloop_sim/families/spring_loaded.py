@@ -25,7 +25,7 @@ from typing import ClassVar
 import numpy as np
 
 from .. import linalg
-from ..config import Field, nonnegative, positive
+from ..config import Field, nonnegative
 from ..geometry import Spans
 from ..mechanism import Mechanism
 from .layouts import OctahedronLayout, RectangleLayout, cable_names, loop_names, split

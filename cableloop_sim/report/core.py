@@ -14,7 +14,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -119,29 +119,6 @@ def coerce_option(opt: Option, value: Any) -> Any:
     raise InputError(f"unknown option kind {kind!r}")
 
 
-def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
-    """``["preload=2", "stiffness=-1"]`` -> ``{"preload": 2.0, "stiffness": -1.0}`` (YAML values)."""
-    import yaml
-    out: dict[str, Any] = {}
-    for item in items or ():
-        if not isinstance(item, str) or "=" not in item:
-            raise InputError(f"--set expects NAME=VALUE, got {item!r}")
-        key, text = item.split("=", 1)
-        key = key.strip()
-        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", key):
-            raise InputError(f"--set {item!r}: {key!r} is not a parameter name")
-        try:
-            value = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise InputError(f"--set {item!r}: the value is not readable ({exc})") from exc
-        if isinstance(value, str) and value.strip().lower() in ("nan", "inf", "-inf", "+inf", "infinity"):
-            value = float(value)
-        if isinstance(value, float) and not math.isfinite(value):
-            raise InputError(f"--set {item!r}: {key} must be finite")
-        if value is None:
-            raise InputError(f"--set {item!r}: {key} has no value")
-        out[key] = value
-    return out
 
 
 # ----------------------------------------------------------------------------- mechanisms

@@ -292,7 +292,7 @@ def eq4_39() -> list[Row]:
         x = -boundary_along(mech, [-1.0, 0.0, 0.0], f_ext_box=qf)
         out.append(Row(f"eq4_39_qf{qf}", "Eq. 4.39 (Fig. 4.11)", f"x-axis boundary x_lim / a for q_f = {qf}, k = 0",
                        cf.eq4_39_x_lim(qf), "Eq. 4.39 inverted", x, 1e-8, AGREE,
-                       f"boundary_along(-x) with the force box q_f f_o", (T_SL + "test_eq4_39_force_box_moves_the_axis_boundary",)))
+                       "boundary_along(-x) with the force box q_f f_o", (T_SL + "test_eq4_39_force_box_moves_the_axis_boundary",)))
     return out
 
 

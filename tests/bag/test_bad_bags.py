@@ -1,5 +1,4 @@
 """Bad bags give BagError naming the problem, never a traceback from inside mcap."""
-import argparse
 import os
 import shutil
 
@@ -9,7 +8,6 @@ from mcap.writer import Writer
 from cableloop_sim.errors import BagError
 from cableloop_ros.bag import (BagWriter, bag_info, export_csv, iter_decoded, iter_messages,
                                open_bag, rebuild_metadata)
-from cableloop_ros.bag.cli import register_cli
 from msgs_py import topics as T
 
 from bag.helpers import read_with_mcap_ros2, read_with_rosbags
@@ -37,10 +35,8 @@ def cut_copy(bag, tmp_path, keep: int):
 
 
 def run_cli(argv, capsys):
-    parser = argparse.ArgumentParser(prog="cableloop")
-    register_cli(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    code = args.func(args)
+    from cableloop_ros.cli import main
+    code = main(argv)
     out = capsys.readouterr()
     return code, out.out, out.err
 
@@ -176,7 +172,7 @@ def test_cli_prints_clean_errors(tmp_path, capsys, good_bag):
                  ["replay", str(tmp_path / "nowhere")]):
         code, out, err = run_cli(argv, capsys)
         assert code == 1 and "Traceback" not in err
-        assert err.startswith("cableloop: error: ") and err.count("\n") == 1
+        assert err.startswith(f"cableloop {argv[0]}: error: ") and err.count("\n") == 1
 
 
 def test_cli_info_and_rebuild(capsys, good_bag, tmp_path):

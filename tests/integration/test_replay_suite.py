@@ -9,7 +9,7 @@ import pytest
 
 from cableloop_ros.bag.reader import iter_decoded
 from cableloop_ros.feeder import GoalFeeder
-from cableloop_ros.goals import BagInputSource, ScheduleSource
+from cableloop_ros.goals import BagInputSource
 from cableloop_ros.probe import Probe
 from cableloop_ros.suite import Suite, SuiteConfig
 from msgs_py import topics

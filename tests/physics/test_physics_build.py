@@ -176,5 +176,7 @@ def test_cli_export_xml_and_render(tmp_path, capsys):
     args = parser.parse_args(["sim", "render", "--mechanism", "planar_three_loop", "--pose", "0.02", "0.01",
                               "--out", str(png), "--width", "160", "--height", "120"])
     assert args.func(args) == 0 and png.read_bytes()[:4] == b"\x89PNG"
-    args = parser.parse_args(["sim", "export-xml", "--mechanism", "no_such_mechanism"])
-    assert args.func(args) == 1 and "no_such_mechanism" in capsys.readouterr().err
+    from cableloop_ros.cli import main  # errors are reported by the entry point, in one line
+    assert main(["sim", "export-xml", "--mechanism", "no_such_mechanism"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("cableloop sim: error:") and "no_such_mechanism" in err and "Traceback" not in err
