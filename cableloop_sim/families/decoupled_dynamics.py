@@ -41,6 +41,7 @@ import numpy as np
 from scipy import linalg as sla
 from scipy.integrate import solve_ivp
 
+from .._arrays import finite_scalar
 from ..errors import InputError, SolverError
 
 MODELS = ("as_printed", "corrected")
@@ -300,7 +301,7 @@ class CompliantAxis:
         w = np.asarray(omega, dtype=float)
         if w.ndim > 1 or w.size == 0 or not np.all(np.isfinite(w)) or np.any(w < 0):
             raise InputError(f"omega must be a finite scalar or 1-D array of values >= 0, got {omega!r}")
-        Y = _finite(amplitude, "amplitude")
+        Y = finite_scalar(amplitude, "amplitude")
         ws = np.atleast_1d(w)
         S = self.K[None] - ws[:, None, None] ** 2 * self.M[None] + 1j * ws[:, None, None] * self.C[None]
         A = S[:, list(_ROWS)][:, :, 1:]
@@ -327,7 +328,7 @@ class CompliantAxis:
         (``initial="rest"``) or from the steady state at t = 0 (``"steady"``): P should settle on
         Y sin(wt) and every body on its phasor, the actuator force on (7.78)'s (scipy solve_ivp)."""
         w = _omega(omega)
-        t_end = _finite(t_end, "t_end")
+        t_end = finite_scalar(t_end, "t_end")
         if t_end <= 0:
             raise InputError(f"t_end must be > 0, got {t_end}")
         if initial not in ("rest", "steady"):
@@ -389,20 +390,10 @@ class CompliantAxis:
 
 
 def _omega(omega: Any) -> float:
-    w = _finite(omega, "omega")
+    w = finite_scalar(omega, "omega")
     if w < 0:
         raise InputError(f"omega must be >= 0, got {w}")
     return w
-
-
-def _finite(value: Any, name: str) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a number, got {value!r}") from exc
-    if not math.isfinite(out):
-        raise InputError(f"{name} must be finite, got {value!r}")
-    return out
 
 
 __all__ = ["MODELS", "THESIS_FIGURES", "THESIS_OMEGA", "ChainParameters", "CompliantAxis", "HarmonicSolution",
