@@ -133,9 +133,8 @@ class SpringLoadedLoops(Mechanism):
         fa, fb = self._cable_forces(Sa, Sb, f_s, F)
         return join(fa, fb), self._actuator_force(fa, fb), f_s
 
-    def _accelerations(self, P: np.ndarray, V: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _accelerations(self, sp: Spans, V: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(l_m_ddot, delta_ddot): n_ddot = (|v|^2 - (s.v)^2)/L - s.a for every span (6.9/6.10)."""
-        sp = Spans.from_points(self.anchors, P)
         sv = np.einsum("nkd,nd->nk", sp.unit, V)
         sa = np.einsum("nkd,nd->nk", sp.unit, A)
         ndd = (np.einsum("nd,nd->n", V, V)[:, None] - sv**2) / sp.length - sa
@@ -144,9 +143,9 @@ class SpringLoadedLoops(Mechanism):
     def _dynamics(self, P, V, A, F):
         """M_p p_ddot = S_a f_a + S_b f_b + f_ext (6.12) solved as in (6.13); the slider adds
         M_m l_m_ddot (6.11/6.14) and a carriage of mass m_c adds m_c delta_ddot to its spring."""
-        _, Sa, Sb, La, Lb = self._spans(P)
+        sp, Sa, Sb, La, Lb = self._spans(P)
         _, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
-        lmdd, deltadd = self._accelerations(P, V, A)
+        lmdd, deltadd = self._accelerations(sp, V, A)
         f_s = self.spring_force(delta)
         f_loop = f_s + self.carriage_mass * deltadd  # what the pieces must carry round the carriage
         fa, fb = self._cable_forces(Sa, Sb, f_loop, F - self.end_effector_mass * A)
