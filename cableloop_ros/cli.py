@@ -28,8 +28,9 @@ def _domain(args: argparse.Namespace) -> int:
 
 
 def add_suite_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--mechanism", default=DEFAULT_MECHANISM,
-                   help=f"mechanism name ({', '.join(available_mechanisms())}) or YAML path")
+    p.add_argument("--mechanism", default=None,
+                   help=f"mechanism name ({', '.join(available_mechanisms())}) or YAML path "
+                        f"(default: the parameter file's, else {DEFAULT_MECHANISM})")
     p.add_argument("--params", help="ROS parameter file (default config/params/suite.yaml)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="mechanism override, e.g. --set preload=30 (repeatable)")
@@ -100,32 +101,53 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 # ----------------------------------------------------------------------------- goal
 def cmd_goal(args: argparse.Namespace) -> int:
+    """Publish one goal to a running suite and print the kinematics node's answer (its
+    ``cableloop_kinematics: goal`` status): exit 0 if followed, 1 if rejected or unanswered."""
     import rclpy
     from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     from msgs_py import topics
     from msgs_py.convert import point_stamped
+    from msgs_py.diagnostics import level_name
     coords = [args.x, args.y] + ([] if args.z is None else [args.z])
     ctx = Context()
     rclpy.init(context=ctx, domain_id=_domain(args), signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = rclpy.create_node("cableloop_goal_cli", context=ctx)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        answers: list = []
+        sent = {"yes": False}
+
+        def on_diag(msg) -> None:
+            if sent["yes"]:
+                answers.extend(s for s in msg.status if s.name == "cableloop_kinematics: goal")
+        node.create_subscription(topics.DIAGNOSTICS.msg_class, topics.DIAGNOSTICS.name, on_diag, topics.DIAGNOSTICS.qos)
         pub = node.create_publisher(topics.GOAL.msg_class, topics.GOAL.name, topics.GOAL.qos)
         deadline = time.monotonic() + args.wait
         while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            time.sleep(0.05)
+            executor.spin_once(timeout_sec=0.05)
         if pub.get_subscription_count() == 0:
             print(f"cableloop goal: no kinematics node listening on {topics.GOAL.name} in domain {_domain(args)}",
                   file=sys.stderr)
             return 1
+        executor.spin_once(timeout_sec=0.2)  # let the diagnostics subscription match too
+        sent["yes"] = True
         pub.publish(point_stamped(coords, "world", 0))
-        time.sleep(0.2)  # let reliable delivery finish before the context goes away
-        print(f"published goal {coords} on {topics.GOAL.name}")
+        deadline = time.monotonic() + args.wait
+        while not answers and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
         node.destroy_node()
+        if not answers:
+            print(f"published goal {coords}; the kinematics node did not answer within {args.wait:g} s", file=sys.stderr)
+            return 1
+        level = level_name(answers[0].level)
+        print(f"goal {coords}: {level}: {answers[0].message}")
+        return 0 if level == "OK" else 1
     finally:
         rclpy.shutdown(context=ctx)
-    return 0
 
 
 # ----------------------------------------------------------------------------- teleop

@@ -23,7 +23,6 @@ DEFAULTS = {
     "rate": 250.0,  # Hz
     "max_velocity": 0.2,  # m/s
     "max_acceleration": 1.0,  # m/s^2
-    "min_tension": -1.0,  # N; negative: the mechanism's ``min_tension``
     "out_of_workspace": "reject",  # or "clamp"
     "teleop_timeout": 0.1,  # s
     "frame_id": "world",
@@ -38,9 +37,8 @@ class KinematicsNode(CableloopNode):
         super().__init__("cableloop_kinematics", **kwargs)
         self.params = self.declare(DEFAULTS)
         m = self.mech
-        f_min = self.params["min_tension"]
-        self.limits = Limits(self.params["max_velocity"], self.params["max_acceleration"],
-                             m.config["min_tension"] if f_min < 0 else f_min)
+        # the tension floor is the mechanism's min_tension (itself a ROS parameter override)
+        self.limits = Limits(self.params["max_velocity"], self.params["max_acceleration"], m.config["min_tension"])
         self.generator = ReferenceGenerator(m, self.limits, self.params["out_of_workspace"],
                                             self.params["teleop_timeout"])
         self.period = 1.0 / self.params["rate"]
@@ -78,7 +76,7 @@ class KinematicsNode(CableloopNode):
         try:
             goal = point_array(msg, self.mech.dof, frame_ids=(self.frame, ""))
         except MessageError as exc:
-            self.report("goal", "ERROR", f"goal rejected: {exc}; holding {self._here()}")
+            self.report("goal", "ERROR", f"goal rejected: {exc}; keeping the last valid goal")
             return
         self._pending.append(("goal", goal))
         if self.params["cycle_source"] != "external":
@@ -130,7 +128,7 @@ class KinematicsNode(CableloopNode):
                 if res.rejection is not None and res.rejection.where is not None:
                     values["where"] = res.rejection.where.tolist()
                 level = "OK" if res.accepted and not res.clamped else "WARN"
-                reports.append(("goal", level, res.message if res.accepted else f"{res.message}; holding {self._here()}", values))
+                reports.append(("goal", level, res.message, values))
         return reports
 
     def _on_state(self, msg) -> None:

@@ -35,27 +35,84 @@ from cableloop_sim import DEFAULT_MECHANISM, CableloopError, load_mechanism
 MODES = ("realtime", "lockstep", "fast")
 NODE_KINDS = ("kinematics", "driver", "monitor", "recorder")
 _domain_lock = threading.Lock()
-_next_domain = [int(os.environ.get("CABLELOOP_DOMAIN_BASE", "1"))]
+_next_domain = [0]
+#: Domain ids handed out automatically (tests, the pytest plugin); explicit ids may use the rest.
+AUTO_DOMAINS = (int(os.environ.get("CABLELOOP_DOMAIN_BASE", "1")), int(os.environ.get("CABLELOOP_DOMAIN_LAST", "40")))
 
 
 class SuiteError(CableloopError, RuntimeError):
     """The suite could not start, or a lock-step wait timed out."""
 
 
-def allocate_domain_id(low: int = 1, high: int = 59) -> int:
-    """A domain id not yet used by this process (cycling in [low, high]); ROS allows 0..101 (232 on Linux)."""
-    with _domain_lock:
-        d = _next_domain[0]
-        if d < low or d > high:
-            d = low
-        _next_domain[0] = d + 1
-        return d
+class DomainLease:
+    """A ROS domain id no other cableloop process on this host is using: each id in
+    :data:`AUTO_DOMAINS` has a lock file, held (``flock``) for as long as the lease lives, so
+    parallel test runs and users never share a domain."""
+
+    def __init__(self) -> None:
+        import fcntl
+        import tempfile
+        low, high = AUTO_DOMAINS
+        span = high - low + 1
+        with _domain_lock:
+            start = _next_domain[0]
+            for k in range(span):
+                domain = low + (start + k) % span
+                path = Path(tempfile.gettempdir()) / f"cableloop-ros-domain-{domain}.lock"
+                fh = open(path, "a")
+                try:
+                    fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError:
+                    fh.close()
+                    continue
+                _next_domain[0] = (start + k + 1) % span  # rotate, so a just-freed id rests a while
+                self.domain_id, self._fh = domain, fh
+                return
+        raise SuiteError(f"every ROS domain id in {low}..{high} is in use by another cableloop process "
+                         "(set CABLELOOP_DOMAIN_BASE/CABLELOOP_DOMAIN_LAST to widen the range)")
+
+    def release(self) -> None:
+        if self._fh is not None:
+            self._fh.close()  # closing the file releases the lock
+            self._fh = None
+
+
+def params_file_mechanism(path: str | os.PathLike[str]) -> tuple[str | None, dict[str, Any]]:
+    """The mechanism name and overrides a ROS parameter file sets for every node (its ``/**``
+    block). Missing, unreadable or malformed files, and mechanism keys in a node's own block (the
+    nodes would disagree about the robot), are :class:`SuiteError` s naming the file and key."""
+    from cableloop_sim.config import parse_yaml
+
+    from .node_base import OVERRIDE_NAMES
+    path = Path(path)
+    if not path.is_file():
+        raise SuiteError(f"parameter file {str(path)!r} does not exist")
+    try:
+        data = parse_yaml(path.read_text(), str(path))
+    except CableloopError as exc:
+        raise SuiteError(str(exc)) from exc
+    if not isinstance(data, dict):
+        raise SuiteError(f"{path}: a ROS parameter file is a mapping of node names to 'ros__parameters'")
+    keys = ("mechanism", *OVERRIDE_NAMES)
+    name, overrides = None, {}
+    for node, block in data.items():
+        params = (block or {}).get("ros__parameters") if isinstance(block, dict) else None
+        if not isinstance(params, dict):
+            raise SuiteError(f"{path}: '{node}' has no 'ros__parameters' mapping")
+        for key in keys:
+            if key in params and node != "/**":
+                raise SuiteError(f"{path}: '{node}.ros__parameters.{key}' sets the mechanism for one node only; "
+                                 "put it under '/**' so every node runs the same robot")
+        if node == "/**":
+            name = params.get("mechanism", name)
+            overrides = {k: v for k, v in params.items() if k in OVERRIDE_NAMES}
+    return name, overrides
 
 
 @dataclass
 class SuiteConfig:
     nodes: Sequence[str] = ("kinematics", "driver", "monitor")
-    mechanism: str = DEFAULT_MECHANISM
+    mechanism: str | None = None  # None: the parameter file's, else the default mechanism
     overrides: Mapping[str, Any] = field(default_factory=dict)  # flat mechanism overrides
     params_file: str | None = None  # a ROS parameter file (config/params/*.yaml)
     parameters: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)  # per node kind
@@ -87,7 +144,11 @@ class Suite:
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self.recorder: Any = None  # a RecorderProcess when "recorder" is among the nodes
-        self.mech = load_mechanism(self.config.mechanism, **dict(self.config.overrides))
+        self._lease: DomainLease | None = None
+        name, overrides = (None, {}) if not self.config.params_file else params_file_mechanism(self.config.params_file)
+        self.mechanism_name = self.config.mechanism or name or DEFAULT_MECHANISM
+        self.overrides = {**overrides, **dict(self.config.overrides)}  # the caller's win over the file's
+        self.mech = load_mechanism(self.mechanism_name, **self.overrides)
 
     # -- life cycle -----------------------------------------------------------------
     def __enter__(self) -> "Suite":
@@ -101,7 +162,8 @@ class Suite:
             return self
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         if self.domain_id is None:
-            self.domain_id = allocate_domain_id()
+            self._lease = DomainLease()
+            self.domain_id = self._lease.domain_id
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
         # rclpy's C++ events executor: several times faster than the Python one for this traffic
@@ -123,7 +185,7 @@ class Suite:
 
     def _node_kwargs(self, kind: str) -> dict[str, Any]:
         cfg = self.config
-        params: dict[str, Any] = {"mechanism": cfg.mechanism, **dict(cfg.overrides)}
+        params: dict[str, Any] = {"mechanism": self.mechanism_name, **self.overrides}
         if kind != "driver":
             params["use_sim_time"] = True  # the driver's /clock is the suite's time
         if kind == "driver":
@@ -151,7 +213,7 @@ class Suite:
         cfg = self.config
         meta = {"mechanism": self.mech.name, "mechanism_config": self.mech.config.to_dict(),
                 "parameters": {k: dict(v) for k, v in cfg.parameters.items()},
-                "overrides": dict(cfg.overrides), "mode": cfg.mode,
+                "overrides": dict(self.overrides), "mode": cfg.mode,
                 "params_file": Path(cfg.params_file).read_text() if cfg.params_file else "",
                 **dict(cfg.metadata)}
         self.recorder = RecorderProcess(self.domain_id, cfg.bag_dir or "bags", cfg.run_id, meta).start()
@@ -207,6 +269,9 @@ class Suite:
             self.context = None
         if self.recorder is not None:
             self.recorder_stats = self.recorder.stop()  # after the nodes: nothing more to hear
+        if self._lease is not None:
+            self._lease.release()
+            self._lease = None
 
     # -- accessors ------------------------------------------------------------------
     def __getitem__(self, kind: str) -> Node:

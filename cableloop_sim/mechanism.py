@@ -392,6 +392,9 @@ class Mechanism:
         amplitude = finite_scalar(amplitude, "amplitude", minimum=0.0)
         c = self.home if center is None else as_batch(center, self.dof, "center")[0][0]
         f_min = finite_scalar(f_min, "f_min")
+        if int(samples) < 8:
+            raise InputError(f"samples must be >= 8 phases per period, got {samples}")
+        samples = int(samples)
         theta = np.linspace(0.0, 2 * np.pi, samples + 1)[:-1]
         s, co = np.sin(theta), np.cos(theta)
         P = c + amplitude * s[:, None] * d

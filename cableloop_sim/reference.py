@@ -81,7 +81,9 @@ class ReferenceGenerator:
                 self._start(plan)
                 return GoalResult(True, target, f"goal clamped to {_fmt(target)} ({reason})", True, None)
         if isinstance(plan, Rejection):
-            return GoalResult(False, goal, f"goal {_fmt(goal)} rejected: {plan.message}", False, plan)
+            now = "holding" if self.mode == "hold" else "continuing the present motion"
+            return GoalResult(False, goal, f"goal {_fmt(goal)} rejected: {plan.message}; {now} "
+                              f"(last valid goal {_fmt(self.last_valid_goal)})", False, plan)
         self._start(plan)
         return GoalResult(True, goal, f"following goal {_fmt(goal)} (arrives in {plan.duration:.3g} s)", clamped)
 

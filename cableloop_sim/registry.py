@@ -47,5 +47,13 @@ def load_mechanism(name_or_path: str | os.PathLike[str], **overrides: Any) -> Me
     if overrides:
         data = apply_overrides(data, schema, overrides, str(path))
     config = validate(data, schema, str(path))
+    _check_limits(config)
     config.overrides = dict(overrides)
     return cls(config)
+
+
+def _check_limits(config) -> None:
+    """Relations between keys that each look fine alone."""
+    lo, hi = config.get("min_tension"), config.get("max_tension")
+    if lo is not None and hi is not None and lo > hi:
+        raise ConfigError(f"{config.source}: 'cables.min_tension' ({lo:g} N) exceeds 'cables.max_tension' ({hi:g} N)")

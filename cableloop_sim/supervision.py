@@ -102,7 +102,7 @@ class WorkspaceCheck:
 
 class TrackingCheck:
     """Distance between the target and the measured end-effector: WARN above ``warn``, ERROR above
-    ``error`` (metres), judged on the latest pair with a target no older than ``max_age`` seconds."""
+    ``error`` (metres), judged on the latest target and the latest measurement."""
 
     def __init__(self, warn: float, error: float):
         self.warn, self.error = float(warn), float(error)

@@ -19,12 +19,14 @@ from .mechanism import Mechanism
 
 @dataclass(frozen=True)
 class Move:
-    """p(t) = sum_k c_k (t - t0)^k for t in [t0, t0 + duration], then at rest at the goal."""
+    """p(t) = sum_k c_k (t - t0)^k for t in [t0, t0 + duration], then ``then`` (the next segment)
+    if there is one, else at rest at the goal."""
 
     t0: float
     duration: float
     coeffs: np.ndarray  # (6, dof)
     goal: np.ndarray
+    then: "Move | None" = None
 
     def sample(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p, v, a) at time(s) t; shape (dof,) for a scalar t, else (len(t), dof)."""
@@ -36,12 +38,20 @@ class Move:
         a = 2 * c[2] + tau * (6 * c[3] + tau * (12 * c[4] + tau * 20 * c[5]))
         done = (ts - self.t0 >= self.duration)[:, None]
         v, a = np.where(done, 0.0, v), np.where(done, 0.0, a)
+        if self.then is not None and np.any(done):
+            p2, v2, a2 = self.then.sample(ts)
+            p, v, a = np.where(done, p2, p), np.where(done, v2, v), np.where(done, a2, a)
         if np.ndim(t) == 0:
             return p[0], v[0], a[0]
         return p, v, a
 
+    @property
+    def end(self) -> float:
+        """When the whole move (all its segments) ends."""
+        return self.then.end if self.then is not None else self.t0 + self.duration
+
     def finished(self, t: float) -> bool:
-        return t - self.t0 >= self.duration
+        return t >= self.end
 
 
 def quintic(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, goal: np.ndarray, T: float) -> np.ndarray:
@@ -114,32 +124,76 @@ def _path_ok(mech: Mechanism, P: np.ndarray, V: np.ndarray, A: np.ndarray, f_ext
 
 def plan_move(mech: Mechanism, p0, v0, a0, goal, limits: Limits, t0: float = 0.0,
               f_ext=None) -> Move | Rejection:
-    """The fastest admissible quintic to ``goal`` (see module doc), or why there is none."""
+    """The fastest admissible quintic to ``goal`` (see module doc), or why there is none. When no
+    single quintic from the present (moving) state is admissible, the reference first brakes to
+    rest along its present velocity, then moves from rest."""
     p0, v0, a0, goal = (as_batch(x, mech.dof, name)[0][0] for x, name in
                         ((p0, "p0"), (v0, "v0"), (a0, "a0"), (goal, "goal")))
     f = None if f_ext is None else as_batch(f_ext, mech.dof, "f_ext")[0][0]
     here = mech.in_workspace(goal, None if f is None else np.stack([f, f]), limits.f_min)
     if not here:
         return explain(mech, goal, f, limits.f_min)
-    dist = float(np.linalg.norm(goal - p0))
-    speed = float(np.linalg.norm(v0))
-    if dist < 1e-12 and speed < 1e-12 and np.linalg.norm(a0) < 1e-12:
+    moving = float(np.linalg.norm(v0)) > 1e-12 or float(np.linalg.norm(a0)) > 1e-12
+    if float(np.linalg.norm(goal - p0)) < 1e-12 and not moving:
         return Move(t0, 0.0, quintic(p0, v0, a0, goal, 1.0) * np.array([1, 0, 0, 0, 0, 0])[:, None], goal)
-    # Lower bound on T from the rest-to-rest quintic's peaks (15/8 d/T, 5.77 d/T^2); then the
-    # shortest admissible T on a geometric grid, evaluated in batches of candidates at once.
-    T_lo = max(1.875 * dist / limits.max_velocity, np.sqrt(5.7735 * dist / limits.max_acceleration),
-               speed / limits.max_acceleration, 1e-3)
+    T = _fastest(mech, p0, v0, a0, goal, limits, f)
+    if T is not None:
+        return Move(t0, T, quintic(p0, v0, a0, goal, T), goal)
+    if moving:
+        stop = _braking(mech, p0, v0, a0, limits, f)
+        if stop is not None:
+            T_stop, p_stop = stop
+            rest = np.zeros_like(v0)
+            T2 = _fastest(mech, p_stop, rest, rest, goal, limits, f)
+            if T2 is not None:
+                then = Move(t0 + T_stop, T2, quintic(p_stop, rest, rest, goal, T2), goal)
+                return Move(t0, T_stop, quintic(p0, v0, a0, p_stop, T_stop), goal, then)
+            p0, v0, a0 = p_stop, rest, rest  # explain from where the reference would stop
+    return _why_not(mech, p0, v0, a0, goal, limits, f)
+
+
+def _lower_bound(p0, v0, a0, goal, limits: Limits) -> float:
+    """Shortest conceivable duration, from the rest-to-rest quintic's peaks (15/8 d/T, 5.77 d/T^2)."""
+    dist = float(np.linalg.norm(goal - p0))
+    return max(1.875 * dist / limits.max_velocity, np.sqrt(5.7735 * dist / limits.max_acceleration),
+               float(np.linalg.norm(v0)) / limits.max_acceleration, 1e-3)
+
+
+def _fastest(mech, p0, v0, a0, goal, limits: Limits, f) -> float | None:
+    """The shortest admissible duration on a geometric grid from the lower bound up to 64x it,
+    candidates evaluated in batches (the bound alone first: from rest it usually is admissible)."""
+    T_lo = _lower_bound(p0, v0, a0, goal, limits)
     tau = np.linspace(0.0, 1.0, limits.samples)
-    # T_lo alone first: from rest, with the motion limits binding, it is usually admissible
-    for lo_factor in (None, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0):  # up to 64 T_lo
+    for lo_factor in (None, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0):
         grid = np.array([T_lo]) if lo_factor is None else T_lo * lo_factor * np.geomspace(1.0, 2.0, 13)[:-1]
         ok = _admissible_batch(mech, p0, v0, a0, goal, grid, tau, f, limits)
         if ok.any():
-            T = float(grid[int(np.argmax(ok))])
-            return Move(t0, T, quintic(p0, v0, a0, goal, T), goal)
-    bad = _first_bad(mech, p0, v0, a0, goal, T_lo * 64, tau, f, limits)
+            return float(grid[int(np.argmax(ok))])
+    return None
+
+
+def _braking(mech, p0, v0, a0, limits: Limits, f) -> tuple[float, np.ndarray] | None:
+    """The shortest admissible stop: a quintic to rest at p0 + v0 T/2 (the distance of a constant
+    deceleration over T), T from |v0|/a_max up."""
+    speed = float(np.linalg.norm(v0))
+    T_lo = max(1.5 * speed / limits.max_acceleration, np.sqrt(float(np.linalg.norm(a0)) / limits.max_acceleration), 1e-3)
+    tau = np.linspace(0.0, 1.0, limits.samples)
+    for T in T_lo * np.geomspace(1.0, 16.0, 25):
+        p_stop = p0 + v0 * T / 2
+        if not mech.footprint.contains(p_stop[None])[0]:
+            continue
+        if _admissible_batch(mech, p0, v0, a0, p_stop, np.array([T]), tau, f, limits)[0]:
+            return float(T), p_stop
+    return None
+
+
+def _why_not(mech, p0, v0, a0, goal, limits: Limits, f) -> Rejection:
+    """The first pose that fails on the slowest candidate path (a real pose, not an overshoot)."""
+    T = 8 * _lower_bound(p0, v0, a0, goal, limits)
+    tau = np.linspace(0.0, 1.0, limits.samples)
+    bad = _first_bad(mech, p0, v0, a0, goal, T, tau, f, limits)
     if bad is None:
-        return Rejection(f"no admissible path to {_fmt(goal)} within the limits")
+        return Rejection(f"no path to {_fmt(goal)} within the speed and acceleration limits")
     why = explain(mech, bad, f, limits.f_min)
     return Rejection(f"no admissible path to {_fmt(goal)}: {why.message}", bad, why.slack_cables)
 
@@ -148,8 +202,12 @@ def _admissible_batch(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits) ->
     """Which durations Ts give an admissible path (limits, footprint, workspace, taut cables)."""
     P, V, A = _samples_batch(p0, v0, a0, goal, np.asarray(Ts, float), tau)  # (k, s, dof)
     k, s, d = P.shape
-    ok = (np.linalg.norm(V, axis=2).max(axis=1) <= limits.max_velocity * (1 + 1e-9) + np.linalg.norm(v0))
-    ok &= (np.linalg.norm(A, axis=2).max(axis=1) <= limits.max_acceleration * (1 + 1e-9) + np.linalg.norm(a0))
+    # the limits are strict (checked on samples, so with a 0.5 % margin for the peaks between
+    # them); only a state already beyond them (limits changed) is tolerated as it is
+    v_cap = max(limits.max_velocity * 0.995, float(np.linalg.norm(v0)) * (1 + 1e-9))
+    a_cap = max(limits.max_acceleration * 0.995, float(np.linalg.norm(a0)) * (1 + 1e-9))
+    ok = np.linalg.norm(V, axis=2).max(axis=1) <= v_cap
+    ok &= np.linalg.norm(A, axis=2).max(axis=1) <= a_cap
     inside = mech.footprint.contains(P.reshape(-1, d)).reshape(k, s).all(axis=1)
     ok &= inside
     if ok.any():
@@ -217,7 +275,7 @@ class VelocityTeleop:
     v: np.ndarray = field(default=None)  # type: ignore[assignment]
     command: np.ndarray = field(default=None)  # type: ignore[assignment]
     command_time: float = -np.inf
-    stopped_at_boundary: bool = False
+    stopped_at_boundary: bool = False  # the workspace (static or dynamic) held the command back
 
     def __post_init__(self) -> None:
         dof = self.mech.dof
@@ -261,6 +319,7 @@ class VelocityTeleop:
         if not bool(self.mech.dynamics(p_next, v_next, a, f_ext, f_min=lim.f_min).feasible):
             # an acceleration that would slacken a cable: coast at the present velocity instead
             a, v_next, p_next = np.zeros_like(a), self.v.copy(), self.p + self.v * dt
+            self.stopped_at_boundary = bool(np.linalg.norm(want) > 0)
         self.p, self.v = p_next, v_next
         if np.linalg.norm(self.v) < 1e-12:
             self.v = np.zeros_like(self.v)

@@ -95,6 +95,11 @@ def test_override_that_does_not_apply_is_an_error_naming_it():
         load_mechanism("spatial_symmetric", warp=1.0)
 
 
+def test_tension_window_must_not_be_empty():
+    with pytest.raises(ConfigError, match="min_tension.*exceeds.*max_tension"):
+        load_mechanism("planar_symmetric", min_tension=50.0, max_tension=10.0)
+
+
 def test_override_is_validated_like_the_file():
     with pytest.raises(ConfigError, match="end_effector_mass.*> 0"):
         load_mechanism("planar_symmetric", end_effector_mass=0.0)

@@ -6,6 +6,7 @@ the exit code). Bag errors print one line on stderr and return 1, without a trac
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from typing import Any
 
@@ -43,13 +44,20 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
+    import os
+
+    from rclpy.signals import SignalHandlerOptions
+    domain = args.domain_id if args.domain_id is not None else int(os.environ.get("ROS_DOMAIN_ID", "0"))
     context = Context()
-    rclpy.init(context=context)
+    rclpy.init(context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = Node("cableloop_replay", context=context)
         replayer = Replayer(node, args.bag, rate=args.rate, loop=args.loop,
                             start_offset=args.start_offset, topics=args.topics,
                             remaps=parse_remaps(args.remap or []), publish_clock=args.clock)
+        if replayer.done:
+            print(f"warning: nothing to replay from {replayer.bag.path} (--start-offset {args.start_offset:g} s "
+                  f"is past its end?)", file=sys.stderr)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         time.sleep(0.5)  # let subscribers discover the new publishers before the first message
@@ -96,6 +104,7 @@ def register_cli(subparsers: Any) -> None:
     replay.add_argument("--topics", nargs="+", metavar="T", help="only these topics")
     replay.add_argument("--remap", action="append", metavar="FROM:=TO",
                         help="publish topic FROM on TO (repeatable)")
+    replay.add_argument("--domain-id", type=int, help="ROS domain id (default $ROS_DOMAIN_ID or 0)")
     replay.add_argument("--clock", action="store_true",
                         help="publish /clock from the bag time instead of the recorded one")
     replay.set_defaults(func=cmd_replay)

@@ -49,14 +49,13 @@ def build_spec(mech: Any, timestep: float | None = None):
 
 
 def export_xml(mech: Any, path: Any = None, timestep: float | None = None) -> str:
-    """Write the MJCF of ``mech`` to ``path`` (if given) and return it."""
-    import os
+    """Write the MJCF of ``mech`` to ``path`` (if given) and return it, with a ``home`` keyframe
+    of the settled state at the reference pose (cables at their static tensions)."""
+    from .simulator import Simulator
 
-    xml = build_spec(mech, timestep).to_xml()
-    if path is not None:
-        with open(os.fspath(path), "w", encoding="utf-8") as fh:
-            fh.write(xml)
-    return xml
+    sim = Simulator(mech, timestep)
+    sim.reset()
+    return sim.export_xml(path)
 
 
 def __getattr__(name: str):

@@ -383,8 +383,20 @@ class Simulator:
         Image.fromarray(pixels).save(path, format="PNG")
         return path
 
-    def export_xml(self, path: Any = None) -> str:
-        xml = self.spec.to_xml()
+    def export_xml(self, path: Any = None, keyframe: bool = True) -> str:
+        """The MJCF of the model; with ``keyframe``, a ``home`` keyframe holding the present state
+        (positions and actuator controls), so MuJoCo's viewer opens with taut cables: load it with
+        its "Load key" button or ``mj_resetDataKeyframe``."""
+        spec = self.spec
+        if keyframe:
+            spec = self.spec.copy()
+            key = spec.add_key()
+            key.name = "home"
+            key.qpos = self.data.qpos.copy()
+            key.ctrl = self.data.ctrl.copy()
+            if self.model.na:
+                key.act = self.data.act.copy()
+        xml = spec.to_xml()
         if path is not None:
             with open(os.fspath(path), "w", encoding="utf-8") as fh:
                 fh.write(xml)

@@ -1,16 +1,17 @@
 # ROS 2 parameters of the cableloop suite (rcl parameter-file format). Every node reads the
-# '/**' block; node blocks override it. Mechanism overrides (contract section 1) may be set here
-# too, e.g. 'preload: 30.0' under '/**'.
+# '/**' block; node blocks add their own parameters. The mechanism and its overrides (contract
+# section 1: preload, stiffness, min_tension, ...) belong in '/**', so that every node runs the
+# same robot; 'cableloop run --mechanism/--set' take precedence over them.
 /**:
   ros__parameters:
     mechanism: planar_symmetric   # name in config/mechanisms/ or a path to a YAML file
+    # preload: 30.0               # e.g. a mechanism override for every node
 
 cableloop_kinematics:
   ros__parameters:
     rate: 250.0                 # Hz, cycles on simulation time
     max_velocity: 0.2           # m/s of the reference
     max_acceleration: 1.0       # m/s^2 of the reference
-    min_tension: -1.0           # N kept in every cable; negative = the mechanism's min_tension
     out_of_workspace: reject    # reject | clamp (to the workspace boundary)
     teleop_timeout: 0.1         # s without /cableloop/goal_twist before teleop stops
     frame_id: world

@@ -105,7 +105,10 @@ def test_goal_command_reaches_a_running_suite(cableloop_suite_factory):
     h = cableloop_suite_factory(mode="realtime", domain_id=46)
     out = cli("goal", "0.1", "-0.05", "--domain-id", "46", timeout=60)
     assert out.returncode == 0, out.stderr
+    assert "OK: following goal (0.1, -0.05)" in out.stdout
     h.wait_until(lambda: np.allclose(h.target(), [0.1, -0.05], atol=1e-9), timeout=20.0, what="the goal")
+    out = cli("goal", "0.4", "0.0", "--domain-id", "46", timeout=60)  # outside the footprint
+    assert out.returncode == 1 and "WARN" in out.stdout and "outside the footprint" in out.stdout
     out = cli("goal", "0.1", "-0.05", "--domain-id", "47", "--wait", "1", timeout=60)
     assert out.returncode == 1 and "no kinematics node" in out.stderr
 

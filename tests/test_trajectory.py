@@ -1,0 +1,113 @@
+"""The reference generator of the kinematics node, without ROS: quintic paths within the limits,
+replanning while moving, rejection with its reason, teleop, clamping."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cableloop_sim import load_mechanism
+from cableloop_sim.reference import ReferenceGenerator
+from cableloop_sim.trajectory import Limits, Move, Rejection, VelocityTeleop, clamp_goal, plan_move, quintic
+
+LIMITS = Limits(max_velocity=0.2, max_acceleration=1.0, f_min=1.0)
+
+
+@pytest.fixture(scope="module")
+def mech():
+    return load_mechanism("planar_symmetric")
+
+
+def run(gen: ReferenceGenerator, t: float, until: float, dt: float = 0.004):
+    out = []
+    while t < until - 1e-12:
+        t += dt
+        out.append(gen.update(t, dt))
+    return t, out
+
+
+def test_quintic_meets_its_boundary_conditions(rng):
+    p0, v0, a0, g = (rng.normal(size=3) for _ in range(4))
+    T = 1.7
+    move = Move(0.0, T, quintic(p0, v0, a0, g, T), g)
+    p, v, a = move.sample(np.array([0.0, T - 1e-12]))
+    np.testing.assert_allclose([p[0], v[0], a[0]], [p0, v0, a0], atol=1e-9)
+    np.testing.assert_allclose([p[1], v[1], a[1]], [g, 0 * g, 0 * g], atol=1e-8)
+
+
+def test_a_move_from_rest_is_fast_and_within_the_limits(mech):
+    gen = ReferenceGenerator(mech, LIMITS)
+    res = gen.set_goal([0.15, 0.1], 0.0)
+    assert res.accepted
+    _, sps = run(gen, 0.0, 3.0)
+    v = np.array([np.linalg.norm(s.velocity) for s in sps])
+    a = np.array([np.linalg.norm(s.acceleration) for s in sps])
+    assert v.max() <= LIMITS.max_velocity and a.max() <= LIMITS.max_acceleration
+    assert v.max() > 0.9 * LIMITS.max_velocity  # and close to time-optimal for a quintic
+    np.testing.assert_allclose(sps[-1].position, [0.15, 0.1], atol=1e-12)
+    assert all(s.feasible for s in sps)
+
+
+@pytest.mark.parametrize("k", range(0, 48, 3))
+def test_a_goal_sent_while_moving_is_followed_within_the_limits(mech, k):
+    gen = ReferenceGenerator(mech, LIMITS)
+    gen.set_goal([0.249, 0.249], 0.0)
+    t, _ = run(gen, 0.0, 0.05 + 0.05 * k)
+    res = gen.set_goal([0.2, -0.2], t)
+    assert res.accepted, res.message
+    _, sps = run(gen, t, t + 6.0)
+    np.testing.assert_allclose(sps[-1].position, [0.2, -0.2], atol=1e-12)
+    assert max(np.linalg.norm(s.velocity) for s in sps) <= LIMITS.max_velocity
+    assert max(np.linalg.norm(s.acceleration) for s in sps) <= LIMITS.max_acceleration
+    steps = np.diff([s.position for s in sps], axis=0)
+    assert np.linalg.norm(steps, axis=1).max() <= LIMITS.max_velocity * 0.004 * 1.001  # no jump
+
+
+def test_rejection_names_the_slack_cable_and_a_real_pose(mech):
+    stiff = load_mechanism("planar_symmetric", stiffness=1000.0)
+    gen = ReferenceGenerator(stiff, LIMITS)
+    res = gen.set_goal([0.24, 0.24], 0.0)
+    assert not res.accepted and res.rejection.slack_cables
+    predicted = [n for n, s in zip(stiff.cable_names, stiff.statics([0.24, 0.24], f_min=1.0).slack) if s]
+    assert list(res.rejection.slack_cables) == predicted
+    assert "holding" in res.message
+    # a goal whose straight path leaves the workspace: the pose reported lies inside the footprint
+    plan = plan_move(stiff, [0.2, -0.2], [0, 0], [0, 0], [0.2, 0.2], LIMITS)
+    if isinstance(plan, Rejection) and plan.where is not None:
+        assert stiff.footprint.contains(plan.where[None])[0]
+
+
+def test_goal_outside_the_footprint_is_explained(mech):
+    res = ReferenceGenerator(mech, LIMITS).set_goal([0.4, 0.0], 0.0)
+    assert not res.accepted and "outside the footprint" in res.message
+
+
+def test_clamp_goes_to_the_workspace_boundary(mech):
+    gen = ReferenceGenerator(mech, LIMITS, out_of_workspace="clamp")
+    res = gen.set_goal([0.4, 0.0], 0.0)
+    assert res.accepted and res.clamped
+    edge = clamp_goal(mech, [0, 0], [0.4, 0.0], None, LIMITS.f_min)
+    np.testing.assert_allclose(res.goal, edge)
+    assert mech.in_workspace(edge, f_min=LIMITS.f_min)
+    assert not mech.in_workspace(edge + [2e-4, 0.0], f_min=LIMITS.f_min)
+
+
+def test_teleop_integrates_stops_after_the_timeout_and_brakes_at_the_boundary(mech):
+    tel = VelocityTeleop(mech, LIMITS, timeout=0.1)
+    for i in range(50):  # 0.2 s of +x commands
+        tel.set_command([0.1, 0.0], i * 0.004)
+        tel.step(i * 0.004, 0.004)
+    assert tel.v[0] == pytest.approx(0.1) and tel.p[0] > 0.01
+    t = 50 * 0.004
+    for i in range(100):
+        tel.step(t + i * 0.004, 0.004)
+    assert np.all(tel.v == 0)
+    x_stopped = tel.p[0]
+    for i in range(20):
+        tel.step(t + 0.4 + i * 0.004, 0.004)
+    assert tel.p[0] == x_stopped
+    # commanded straight at the edge: the reference brakes and stops inside the workspace
+    for i in range(2000):
+        tel.set_command([0.2, 0.0], 1.0 + i * 0.004)
+        tel.step(1.0 + i * 0.004, 0.004)
+    assert tel.stopped_at_boundary
+    assert mech.in_workspace(tel.p, f_min=LIMITS.f_min) and np.linalg.norm(tel.v) < 1e-9
