@@ -77,7 +77,8 @@ def _disagreements(metadata: dict[str, Any], topics: tuple[TopicInfo, ...], tota
 def bag_info(path: BagLike) -> BagInfo:
     """Topics, types, counts, start, duration, mechanism and completeness of a bag."""
     bag = open_bag(path)
-    contents = summary_contents(bag) or scan(bag)
+    summary = summary_contents(bag)
+    contents = summary or scan(bag)
     topics = _topics(contents)
     total = sum(t.message_count for t in topics)
     custom = (bag.metadata or {}).get("custom_data") or {}
@@ -85,11 +86,13 @@ def bag_info(path: BagLike) -> BagInfo:
     problems = []
     if not contents.state.complete:
         problems.append(f"MCAP file {contents.state.problem or 'has no footer'}")
+    elif summary is None:  # the provisional end a recording leaves after each flush
+        problems.append("MCAP file has no summary: its recording never finished")
     if status == RECORDING:
-        problems.append("metadata.yaml is the placeholder written when recording started")
+        problems.append("metadata.yaml is the provisional one written while recording (it never finished)")
     elif status == RECOVERED:
         problems.append("recovered with rebuild-metadata after an interrupted recording")
-    if status != RECORDING:  # the placeholder disagrees with everything, by design
+    if status != RECORDING:  # the provisional one lags the file, by design
         problems += _disagreements(bag.metadata or {}, topics, total)
     run = metadata_records(contents, CABLELOOP_RECORD)
     start = contents.start_ns or 0

@@ -8,7 +8,9 @@ seconds, so after a crash the file is readable up to its last complete chunk.
 from __future__ import annotations
 
 import collections
+import os
 import re
+import struct
 import threading
 import time
 from dataclasses import dataclass, field
@@ -96,6 +98,41 @@ class _Totals:
     end_ns: int = 0
 
 
+#: An MCAP Footer record (no summary: summary_start = 0) followed by the closing magic.
+_PROVISIONAL_END = b"\x02" + struct.pack("<QQQI", 20, 0, 0, 0) + b"\x89MCAP0\r\n"
+
+
+class _TrailedFile:
+    """The MCAP file as the writer's stream: each flush writes the new records *and* a provisional
+    footer (no summary) in one ``pwrite`` at the end of the data, the next flush writing over it.
+    So at any moment, a recorder killed with SIGKILL included, the file on disk is a valid MCAP
+    file without a summary, which every reader (mcap, rosbags) can scan up to the last flush."""
+
+    def __init__(self, path: Path):
+        self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        self._end = 0  # bytes of real data on disk (the provisional end follows them)
+        self._pending = bytearray()
+
+    def write(self, data: bytes) -> int:
+        self._pending += data
+        return len(data)
+
+    def tell(self) -> int:
+        return self._end + len(self._pending)
+
+    def flush(self, final: bool = False) -> None:
+        if self._pending:
+            os.pwrite(self._fd, bytes(self._pending) + (b"" if final else _PROVISIONAL_END), self._end)
+            self._end += len(self._pending)
+            self._pending.clear()
+
+    def close(self) -> None:
+        """Write the rest (the real summary and footer) and cut the provisional end off."""
+        self.flush(final=True)
+        os.ftruncate(self._fd, self._end)
+        os.close(self._fd)
+
+
 class BagWriter:
     """Writes ``<directory>/<run_id>/`` with ``<run_id>_0.mcap`` and ``metadata.yaml``.
 
@@ -119,7 +156,7 @@ class BagWriter:
             raise BagError(f"bag directory {self.path} already exists and is not empty")
         try:
             self.path.mkdir(parents=True, exist_ok=True)
-            self._file = open(self.mcap_path, "xb")
+            self._file = _TrailedFile(self.mcap_path)
         except OSError as err:
             raise BagError(f"cannot create bag {self.mcap_path}: {err}") from None
         self._mcap = Writer(self._file, chunk_size=chunk_size,
@@ -253,7 +290,7 @@ class BagWriter:
         totals = self._totals
         topics = [TopicEntry(name, spec.schema.name, spec.offered_qos_profiles,
                              spec.schema.type_hash, totals.counts.get(name, 0))
-                  for name, spec in self._specs.items() if name in self._channels]
+                  for name, spec in list(self._specs.items()) if name in self._channels]
         start = totals.start_ns or 0
         duration = totals.end_ns - start if totals.start_ns is not None else 0
         return bag_information(self.mcap_path.name, topics, start, duration,
@@ -281,6 +318,9 @@ class BagWriter:
                         unflushed = True
                 if unflushed and time.monotonic() - last_flush >= self._flush_period:
                     self._mcap.flush()  # closes the chunk and pushes it to the OS
+                    # a provisional metadata.yaml with the topics and counts so far, so that a
+                    # bag cut short opens in rosbag2-style readers as it is
+                    write_metadata_file(self.path, self._information(RECORDING))
                     last_flush, unflushed = time.monotonic(), False
         except BaseException as err:  # reported by write() and close()
             self._error = err

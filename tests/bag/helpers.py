@@ -71,11 +71,16 @@ def assert_fields_equal(expected, actual, path: str = "msg") -> None:
         assert expected == actual, f"{path}: {expected!r} != {actual!r}"
 
 
-def read_with_rosbags(bag_dir: Path) -> dict:
-    """topic -> [(log time, decoded message)] through rosbags' AnyReader on the directory."""
+def read_with_rosbags(bag_dir: Path, jazzy_types: bool = False) -> dict:
+    """topic -> [(log time, decoded message)] through rosbags' AnyReader on the directory.
+
+    ``jazzy_types``: give rosbags the ROS 2 Jazzy type store, for a bag whose recording never
+    finished (no MCAP summary, so rosbags does not see the embedded definitions)."""
     from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
     out: dict = {}
-    with AnyReader([Path(bag_dir)]) as reader:
+    kwargs = {"default_typestore": get_typestore(Stores.ROS2_JAZZY)} if jazzy_types else {}
+    with AnyReader([Path(bag_dir)], **kwargs) as reader:
         for connection, timestamp, data in reader.messages():
             out.setdefault(connection.topic, []).append(
                 (timestamp, reader.deserialize(data, connection.msgtype)))

@@ -1,4 +1,5 @@
-"""A recording killed with SIGKILL: readable up to the kill, flagged, repairable."""
+"""A recording killed with SIGKILL: readable up to the kill by every reader (the writer keeps a
+provisional MCAP footer at the end of the file after each flush), flagged, repairable."""
 import signal
 import subprocess
 import sys
@@ -64,8 +65,8 @@ def test_sigkill_leaves_a_readable_flagged_repairable_bag(tmp_path):
 
     info = bag_info(bag)
     assert info.cut_short
-    assert any("no footer" in p for p in info.problems)
-    assert any("placeholder" in p for p in info.problems)
+    assert any("no summary" in p for p in info.problems)
+    assert any("provisional" in p for p in info.problems)
     assert info.mechanism == "planar_symmetric"  # written at the start, survives the kill
 
     recorded = list(iter_messages(bag, strict=False))
@@ -74,6 +75,11 @@ def test_sigkill_leaves_a_readable_flagged_repairable_bag(tmp_path):
     assert len(positions) <= last_index + 1
     lost_ns = last_sent_ns - recorded[-1].publish_time_ns
     assert lost_ns <= 1_000_000_000  # at most one second lost
+    # the independent readers open the killed bag as it is, up to the kill
+    theirs = read_with_rosbags(bag, jazzy_types=True)
+    assert [m.position[0] for _, m in theirs[T.JOINT_STATES.name]] == positions
+    decoded = read_with_mcap_ros2(bag / "killed_0.mcap")
+    assert [d.position[0] for *_, d in decoded[T.JOINT_STATES.name]] == positions
 
     repaired = rebuild_metadata(bag)
     assert repaired.status == "recovered" and repaired.message_count == len(recorded)
