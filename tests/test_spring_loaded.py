@@ -126,7 +126,9 @@ def test_eq3_38_to_3_41_symmetric_cramer_form(rng):
     np.testing.assert_allclose(st.tensions[:, 1], D1 / D, atol=1e-10)
     np.testing.assert_allclose(st.tensions[:, 3], D2 / D, atol=1e-10)
     assert np.all(D < 0)  # (3.56)
-    np.testing.assert_allclose(-np.einsum("i,ij,j->", *(np.array([-SQ2, SQ2]), E, np.array([SQ2, SQ2]))), -4.0)
+    _, S0 = spans(mech.anchors, np.zeros((1, 2)))  # at the centre Delta = -4 (sum of four sin(pi/2))
+    D0 = -np.einsum("i,ij,j->", S0[0, 1] - S0[0, 0], E, S0[0, 3] - S0[0, 2])
+    assert D0 == pytest.approx(-4.0, abs=1e-12)
 
 
 def test_eq3_20_boundary_point_is_independent_of_the_spring():

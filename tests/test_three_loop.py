@@ -14,7 +14,7 @@ from scipy.spatial import ConvexHull
 from cableloop_sim import (ConfigError, InputError, NotApplicableError, WorkspaceError,
                            load_mechanism)
 from cableloop_sim.config import MECHANISM_DIR
-from cableloop_sim.families.three_loop import ThreeLoopSlider, quadratic_coefficients
+from cableloop_sim.families.three_loop import ThreeLoopSlider, outward_guides, quadratic_coefficients, two_mode_geometry
 
 from helpers import random_poses
 
@@ -36,16 +36,6 @@ def with_geometry(tmp_path, name: str = "three_loop.yaml", **geometry):
     data = shipped_data()
     data["geometry"].update({k: np.asarray(v, dtype=float).tolist() for k, v in geometry.items()})
     return load_mechanism(write(tmp_path, data, name))
-
-
-def outward_guides(pulleys: np.ndarray, home: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """R_i at the midpoint of A_i1A_i2, s_i its normal pointing away from the home pose."""
-    mid = pulleys.mean(axis=1)
-    e = pulleys[:, 1] - pulleys[:, 0]
-    n = np.stack([e[:, 1], -e[:, 0]], axis=1)
-    n /= np.linalg.norm(n, axis=1)[:, None]
-    n *= np.sign(np.einsum("ij,ij->i", n, mid - home))[:, None]
-    return mid, n
 
 
 @pytest.fixture(scope="module")
@@ -214,19 +204,11 @@ def test_fk_force_closed_pose_is_the_only_assembly_mode(mech, rng):
 
 
 def test_fig_2_5_two_assembly_modes_where_the_three_ellipses_meet_twice(tmp_path):
-    # Loop 1 is symmetric about x = 0 and loops 2, 3 are mirror images whose top pulleys are
-    # placed so that |P1A_21| + |P1A_22| = |P2A_21| + |P2A_22| with P2 the mirror of P1:
-    # then the three ellipses through P1 also all pass through P2.
-    P1, P2 = np.array([-0.05, 0.15]), np.array([0.05, 0.15])
-    h = lambda a: np.linalg.norm(a - P1) - np.linalg.norm(a - P2)  # noqa: E731
-    A21 = np.array([0.285, -0.147])
-    x = brentq(lambda x: h(A21) + h(np.array([x, 0.32])), -0.3, 0.0, xtol=1e-15)
-    A22 = np.array([x, 0.32])
-    mirror = np.array([-1.0, 1.0])
-    pulleys = np.array([[[-0.27, -0.173], [0.27, -0.173]], [A21, A22], [A22 * mirror, A21 * mirror]])
-    R, s = outward_guides(pulleys, np.zeros(2))
-    m = with_geometry(tmp_path, pulleys=pulleys, guide_origins=R, guide_directions=s,
-                      home=[0.0, 0.0], home_extensions=[0.5, 0.5, 0.5])
+    # Loop 1 is symmetric about x = 0 and loops 2, 3 are mirror images (see two_mode_geometry):
+    # the three ellipses through P1 also all pass through its mirror P2.
+    geometry, P1, P2 = two_mode_geometry()
+    assert np.allclose(P2, P1 * [-1.0, 1.0])
+    m = with_geometry(tmp_path, **geometry)
     sols = m.forward_kinematics(m.inverse_kinematics(P1).actuators)
     assert len(sols) == 2
     assert sols[np.argsort(sols[:, 0])] == pytest.approx(np.array([P1, P2]), abs=1e-9)

@@ -555,3 +555,36 @@ def _bounds(value: Any, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite, got {value!r}")
     return arr
+
+
+def outward_guides(pulleys: Any, home: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Guides through the midpoints R_i of the pulley pairs A_i1A_i2, with s_i their unit normal
+    pointing away from ``home`` (s_i perpendicular to A_i1A_i2 avoids type-1 singularities, Sec. 2.5)."""
+    pulleys, home = np.asarray(pulleys, dtype=float), np.asarray(home, dtype=float)
+    mid = pulleys.mean(axis=1)
+    e = pulleys[:, 1] - pulleys[:, 0]
+    n = np.stack([e[:, 1], -e[:, 0]], axis=1)
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    n *= np.sign(_dot(n, mid - home))[:, None]
+    return mid, n
+
+
+def two_mode_geometry() -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
+    """A variant of the shipped layout with two assembly modes (Fig. 2.5c): loop 1 is symmetric
+    about x = 0 and loops 2, 3 are mirror images whose top pulleys make
+    |P1A_21| + |P1A_22| = |P2A_21| + |P2A_22| for P2 the mirror of P1 = (-0.05, 0.15), so the three
+    ellipses through P1 also meet at P2. Returns (config ``geometry`` values, P1, P2)."""
+    from scipy.optimize import brentq
+    P1, P2 = np.array([-0.05, 0.15]), np.array([0.05, 0.15])
+
+    def h(a: np.ndarray) -> float:
+        return float(np.linalg.norm(a - P1) - np.linalg.norm(a - P2))
+    A21 = np.array([0.285, -0.147])
+    x = brentq(lambda x: h(A21) + h(np.array([x, 0.32])), -0.3, 0.0, xtol=1e-15)
+    A22 = np.array([x, 0.32])
+    mirror = np.array([-1.0, 1.0])
+    pulleys = np.array([[[-0.27, -0.173], [0.27, -0.173]], [A21, A22], [A22 * mirror, A21 * mirror]])
+    R, s = outward_guides(pulleys, np.zeros(2))
+    geometry = {"pulleys": pulleys.tolist(), "guide_origins": R.tolist(), "guide_directions": s.tolist(),
+                "home": [0.0, 0.0], "home_extensions": [0.5, 0.5, 0.5]}
+    return geometry, P1, P2

@@ -4,10 +4,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..analysis import footprint_grid
 from ..errors import CableloopError
+from ..families.three_loop import two_mode_geometry
 from ..mechanism import Mechanism
 from .core import (analysis, draw_footprint, fmt, legend_proxy, long_table, MechSpec, new_figure, Option, Result,
                    suptitle, zero_contour)
@@ -177,25 +177,6 @@ def _closure_edge(mech: Mechanism) -> np.ndarray:
     return mech.home.copy()
 
 
-def two_mode_geometry() -> dict[str, Any]:
-    """The shipped layout changed so that the three ellipses through P1 = (-0.05, 0.15) also meet
-    at its mirror P2 (the construction of tests/test_three_loop.py::test_fig_2_5_two_assembly_modes_...)."""
-    P1, P2 = np.array([-0.05, 0.15]), np.array([0.05, 0.15])
-    h = lambda a: np.linalg.norm(a - P1) - np.linalg.norm(a - P2)  # noqa: E731
-    A21 = np.array([0.285, -0.147])
-    x = brentq(lambda x: h(A21) + h(np.array([x, 0.32])), -0.3, 0.0, xtol=1e-15)
-    A22 = np.array([x, 0.32])
-    m = np.array([-1.0, 1.0])
-    pulleys = np.array([[[-0.27, -0.173], [0.27, -0.173]], [A21, A22], [A22 * m, A21 * m]])
-    mid = pulleys.mean(axis=1)
-    e = pulleys[:, 1] - pulleys[:, 0]
-    n = np.stack([e[:, 1], -e[:, 0]], axis=1)
-    n /= np.linalg.norm(n, axis=1)[:, None]
-    n *= np.sign(np.einsum("ij,ij->i", n, mid))[:, None]
-    return {"pulleys": pulleys.tolist(), "guide_origins": mid.tolist(), "guide_directions": n.tolist(),
-            "home": [0.0, 0.0], "home_extensions": [0.5, 0.5, 0.5], "pose": P1}
-
-
 @analysis("assembly_modes", "Fig. 2.5", 2,
           "the three loop ellipses at fixed slider positions and the assembly modes (forward kinematics): tangent "
           "(a), one mode (b), two modes where the loops slacken (c)", THREE_LOOP,
@@ -206,8 +187,7 @@ def assembly_modes(spec: MechSpec, opts: dict[str, Any], progress: Progress) -> 
     mech = spec.load()
     pose_b = (np.array(coerce_option(_O("pose", "", "", "points"), opts["pose"])[0], dtype=float) if opts["pose"]
               else mech.home + 0.1 * mech.footprint.scale * np.array([0.6, -0.4]))
-    geo = two_mode_geometry()
-    pose_c = geo.pop("pose")
+    geo, pose_c, _ = two_mode_geometry()
     mech_c = load_any("planar_three_loop", **geo) if spec.name == "planar_three_loop" else None
     cases = [("(a) on the force-closure boundary: two ellipses tangent", mech, _closure_edge(mech)),
              ("(b) force-closed pose: one assembly mode", mech, pose_b)]
