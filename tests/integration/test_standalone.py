@@ -81,10 +81,19 @@ def test_each_node_runs_as_its_own_process(tmp_path):
         for p in procs:
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
-        codes = [p.wait(timeout=20) for p in procs]
+        codes = []
+        for p in procs:
+            try:
+                codes.append(p.wait(timeout=20))
+            except subprocess.TimeoutExpired:
+                p.kill()  # never leave a process behind; the assertion below shows its log
+                codes.append(p.wait())
         for log in logs:
             log.close()
-    assert codes == [0, 0, 0], [log.name for log in logs]
+    logs_text = {m: (tmp_path / f"{m}.log").read_text() for m in ("driver_node", "kinematics_node", "monitor_node")}
+    assert codes == [0, 0, 0], logs_text
+    for name, text in logs_text.items():
+        assert "Traceback" not in text, (name, text)
 
 
 def test_domain_leases_are_unique_on_the_host():
