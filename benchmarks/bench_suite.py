@@ -83,10 +83,13 @@ def main() -> None:
               f"p99 {np.percentile(lat, 99):.2f} ms, max {lat.max():.2f} ms (target p99 < 2 ms)")
     rt = suite_rtf("realtime", 8.0)
     print(f"driver, real-time mode, 1 kHz physics, all topics: real-time factor {rt:.3f} (target 1.0)")
-    fast = suite_rtf("fast", 5.0)
-    bare = bare_rtf()
+    # this host's speed drifts by tens of percent over seconds: pairs measured back to back, median
+    pairs = [(suite_rtf("fast", 2.0), bare_rtf(2.0)) for _ in range(5)]
+    ratios = sorted(f / b for f, b in pairs)
+    fast, bare = (float(np.median([p[i] for p in pairs])) for i in (0, 1))
     print(f"driver, fast mode: {fast:.1f}x real time; bare Simulator on the same model: {bare:.1f}x; "
-          f"ratio {fast / bare:.2f} (target >= 0.8)")
+          f"ratio (median of {len(pairs)} back-to-back pairs) {ratios[len(ratios) // 2]:.2f}, "
+          f"range {ratios[0]:.2f}-{ratios[-1]:.2f} (target >= 0.8)")
 
 
 if __name__ == "__main__":

@@ -323,6 +323,8 @@ class Mechanism:
             raise InputError(f"f_ext_box must be a scalar, ({self.dof},) half-widths or (2, {self.dof}) corners, got shape {box.shape}")
         if not np.all(np.isfinite(box)):
             raise InputError("f_ext_box is not finite")
+        if np.array_equal(lo, hi):
+            return np.array(lo, dtype=float)[None]  # one force (every goal the node plans)
         grid = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), axis=-1).reshape(-1, self.dof)
         return np.unique(grid, axis=0)  # a single force (lo = hi) is one corner, not 2^dof
 

@@ -30,6 +30,8 @@ class Move:
 
     def sample(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p, v, a) at time(s) t; shape (dof,) for a scalar t, else (len(t), dof)."""
+        if np.ndim(t) == 0:
+            return self._sample_one(float(t))
         ts = np.atleast_1d(np.asarray(t, dtype=float))
         tau = np.clip(ts - self.t0, 0.0, self.duration)[:, None]
         c = self.coeffs
@@ -41,8 +43,20 @@ class Move:
         if self.then is not None and np.any(done):
             p2, v2, a2 = self.then.sample(ts)
             p, v, a = np.where(done, p2, p), np.where(done, v2, v), np.where(done, a2, a)
-        if np.ndim(t) == 0:
-            return p[0], v[0], a[0]
+        return p, v, a
+
+    def _sample_one(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`sample` at one time, by Horner (it runs every cycle of the kinematics node)."""
+        if t - self.t0 >= self.duration and self.then is not None:
+            return self.then._sample_one(t)
+        tau = min(max(t - self.t0, 0.0), self.duration)
+        c0, c1, c2, c3, c4, c5 = self.coeffs
+        p = c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
+        if t - self.t0 >= self.duration:
+            zero = np.zeros_like(p)
+            return p, zero, zero.copy()
+        v = c1 + tau * (2 * c2 + tau * (3 * c3 + tau * (4 * c4 + tau * 5 * c5)))
+        a = 2 * c2 + tau * (6 * c3 + tau * (12 * c4 + tau * 20 * c5))
         return p, v, a
 
     @property
@@ -152,10 +166,15 @@ def plan_move(mech: Mechanism, p0, v0, a0, goal, limits: Limits, t0: float = 0.0
     return _why_not(mech, p0, v0, a0, goal, limits, f)
 
 
+MARGIN = 0.995  # the limits are checked on samples: 0.5 % is kept for the peaks between them
+
+
 def _lower_bound(p0, v0, a0, goal, limits: Limits) -> float:
-    """Shortest conceivable duration, from the rest-to-rest quintic's peaks (15/8 d/T, 5.77 d/T^2)."""
+    """Shortest conceivable duration, from the rest-to-rest quintic's peaks (15/8 d/T, 5.77 d/T^2)
+    against the limits less the sampling margin, so that from rest it is the answer itself."""
     dist = float(np.linalg.norm(goal - p0))
-    return max(1.875 * dist / limits.max_velocity, np.sqrt(5.7735 * dist / limits.max_acceleration),
+    return max(1.875 * dist / (MARGIN * limits.max_velocity),
+               np.sqrt(5.7735 * dist / (MARGIN * limits.max_acceleration)),
                float(np.linalg.norm(v0)) / limits.max_acceleration, 1e-3)
 
 
@@ -199,38 +218,70 @@ def _why_not(mech, p0, v0, a0, goal, limits: Limits, f) -> Rejection:
 
 
 def _admissible_batch(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits) -> np.ndarray:
-    """Which durations Ts give an admissible path (limits, footprint, workspace, taut cables)."""
+    """Which durations Ts (ascending) give an admissible path (limits, footprint, workspace, taut
+    cables). The model is evaluated on the shortest candidate within the limits first and on the
+    others only if it fails: the kinematic limits are cheap, the model is not."""
     P, V, A = _samples_batch(p0, v0, a0, goal, np.asarray(Ts, float), tau)  # (k, s, dof)
     k, s, d = P.shape
-    # the limits are strict (checked on samples, so with a 0.5 % margin for the peaks between
-    # them); only a state already beyond them (limits changed) is tolerated as it is
-    v_cap = max(limits.max_velocity * 0.995, float(np.linalg.norm(v0)) * (1 + 1e-9))
-    a_cap = max(limits.max_acceleration * 0.995, float(np.linalg.norm(a0)) * (1 + 1e-9))
-    ok = np.linalg.norm(V, axis=2).max(axis=1) <= v_cap
-    ok &= np.linalg.norm(A, axis=2).max(axis=1) <= a_cap
-    inside = mech.footprint.contains(P.reshape(-1, d)).reshape(k, s).all(axis=1)
-    ok &= inside
+    # the limits are strict (checked on samples, so with a margin for the peaks between them);
+    # only a state already beyond them (limits changed) is tolerated as it is
+    v_cap = max(limits.max_velocity * MARGIN, float(np.linalg.norm(v0)) * (1 + 1e-9))
+    a_cap = max(limits.max_acceleration * MARGIN, float(np.linalg.norm(a0)) * (1 + 1e-9))
+    ok = np.einsum("ksd,ksd->ks", V, V).max(axis=1) <= v_cap**2
+    ok &= np.einsum("ksd,ksd->ks", A, A).max(axis=1) <= a_cap**2
+    first = int(np.argmax(ok))
+    if ok[first] and _model_ok(mech, P[first], V[first], A[first], f, limits).all():
+        ok[first + 1:] = False  # the caller takes the shortest: the rest need no model
+        return ok
+    if ok[first]:
+        ok[first] = False
     if ok.any():
-        sel = np.repeat(ok, s)
-        good = _path_ok(mech, P.reshape(-1, d)[sel], V.reshape(-1, d)[sel], A.reshape(-1, d)[sel], f, limits)
-        ok[ok] = good.reshape(-1, s).all(axis=1)
+        sel = np.flatnonzero(ok)
+        good = _model_ok(mech, P[sel].reshape(-1, d), V[sel].reshape(-1, d), A[sel].reshape(-1, d), f, limits)
+        ok[sel] = good.reshape(len(sel), s).all(axis=1)
     return ok
 
 
+def _model_ok(mech, P, V, A, f, limits) -> np.ndarray:
+    """Per sample: inside the footprint and admissible for the model."""
+    inside = mech.footprint.contains(P)
+    good = np.zeros(P.shape[0], dtype=bool)
+    if inside.any():
+        good[inside] = _path_ok(mech, P[inside], V[inside], A[inside], f, limits)
+    return good
+
+
+_TAU_CACHE: dict = {}
+
+
+def _basis(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """tau^j, j tau^(j-1), j (j-1) tau^(j-2) for j = 0..5, each (s, 6); cached per tau grid."""
+    key = tau.tobytes()
+    hit = _TAU_CACHE.get(key)
+    if hit is None:
+        j = np.arange(6)
+        pw = tau[:, None] ** j
+        d1 = np.zeros_like(pw)
+        d1[:, 1:] = j[1:] * pw[:, :5]
+        d2 = np.zeros_like(pw)
+        d2[:, 2:] = j[2:] * (j[2:] - 1) * pw[:, :4]
+        hit = _TAU_CACHE[key] = (pw, d1, d2)
+    return hit
+
+
 def _samples_batch(p0, v0, a0, goal, Ts: np.ndarray, tau: np.ndarray):
-    """(p, v, a) of the quintics of durations Ts at fractions tau of each, (k, s, dof) each."""
+    """(p, v, a) of the quintics of durations Ts at fractions tau of each, (k, s, dof) each.
+    With t = T tau: p = sum_j (c_j T^j) tau^j, v = sum_j (c_j T^(j-1)) j tau^(j-1), and so on."""
     T = Ts[:, None]
     h = goal - p0
     c = np.empty((len(Ts), 6, len(p0)))
-    c[:, 0], c[:, 1], c[:, 2] = p0, v0, a0 / 2
-    c[:, 3] = (20 * h - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)
-    c[:, 4] = (-30 * h + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)
-    c[:, 5] = (12 * h - 6 * v0 * T - a0 * T**2) / (2 * T**5)
-    t = Ts[:, None] * tau[None, :]  # (k, s)
-    pw = t[..., None] ** np.arange(6)  # (k, s, 6): t^0 .. t^5
-    dp = np.arange(6) * np.concatenate([np.zeros_like(t)[..., None], pw[..., :5]], axis=-1)
-    ddp = np.arange(6) * (np.arange(6) - 1) * np.concatenate([np.zeros_like(t)[..., None].repeat(2, -1), pw[..., :4]], axis=-1)
-    return (np.einsum("ksj,kjd->ksd", pw, c), np.einsum("ksj,kjd->ksd", dp, c), np.einsum("ksj,kjd->ksd", ddp, c))
+    c[:, 0], c[:, 1], c[:, 2] = p0, v0 * T, a0 / 2 * T**2  # c_j T^j
+    c[:, 3] = (20 * h - 12 * v0 * T - 3 * a0 * T**2) / 2
+    c[:, 4] = (-30 * h + 16 * v0 * T + 3 * a0 * T**2) / 2
+    c[:, 5] = (12 * h - 6 * v0 * T - a0 * T**2) / 2
+    pw, d1, d2 = _basis(tau)
+    Tk = Ts[:, None, None]
+    return pw @ c, (d1 @ c) / Tk, (d2 @ c) / Tk**2
 
 
 def _samples(p0, v0, a0, goal, T, tau):

@@ -8,6 +8,8 @@ point); they must still be finite.
 """
 from __future__ import annotations
 
+import array
+from functools import lru_cache
 from typing import Iterable, NamedTuple, Sequence
 
 import numpy as np
@@ -99,16 +101,34 @@ class JointArrays(NamedTuple):
 def joint_state(names: Sequence[str], position: object = None, velocity: object = None,
                 effort: object = None, stamp: Stamp = 0, frame_id: str = "") -> JointState:
     """sensor_msgs/JointState; each given array must have one finite value per name."""
-    names = list(names)
-    if not all(isinstance(n, str) and n for n in names):
-        raise MessageError(f"name: every joint name must be a non-empty string, got {names!r}")
-    if len(set(names)) != len(names):
-        raise MessageError(f"name: duplicate joint names in {names!r}")
-    msg = JointState(header=header(stamp, frame_id), name=names)
+    try:
+        names = _joint_names(tuple(names))
+    except TypeError:  # an unhashable entry: certainly not a name
+        raise MessageError(f"name: every joint name must be a non-empty string, got {names!r}") from None
+    msg = JointState(header=header(stamp, frame_id), name=list(names))
     for field, values in (("position", position), ("velocity", velocity), ("effort", effort)):
         if values is not None:
-            setattr(msg, field, finite_vector(field, values, len(names)).tolist())
+            setattr(msg, field, _float64s(field, values, len(names)))
     return msg
+
+
+@lru_cache(maxsize=256)
+def _joint_names(names: tuple) -> tuple:
+    """Checked once per set of names: the nodes publish the same few sets every cycle."""
+    if not all(isinstance(n, str) and n for n in names):
+        raise MessageError(f"name: every joint name must be a non-empty string, got {list(names)!r}")
+    if len(set(names)) != len(names):
+        raise MessageError(f"name: duplicate joint names in {list(names)!r}")
+    return names
+
+
+def _float64s(field: str, values: object, length: int) -> array.array:
+    """A float64[] field, checked finite and of ``length``. An ``array('d')`` is taken by the
+    message as it is, where a list is checked element by element in Python."""
+    a = np.asarray(values, dtype=float) if isinstance(values, np.ndarray) else None
+    if a is None or a.ndim != 1 or a.shape[0] != length or not np.isfinite(a).all():
+        a = finite_vector(field, values, length)  # the slow path names what is wrong
+    return array.array("d", np.ascontiguousarray(a).tobytes())
 
 
 def joint_state_arrays(msg: JointState, names: Iterable[str]) -> JointArrays:

@@ -111,3 +111,71 @@ def test_teleop_integrates_stops_after_the_timeout_and_brakes_at_the_boundary(me
         tel.step(1.0 + i * 0.004, 0.004)
     assert tel.stopped_at_boundary
     assert mech.in_workspace(tel.p, f_min=LIMITS.f_min) and np.linalg.norm(tel.v) < 1e-9
+
+
+def test_from_rest_the_duration_is_the_closed_form_minimum(mech):
+    """Rest to rest, the quintic's peaks are 15/8 d/T (tau = 1/2) and 10/sqrt(3) d/T^2
+    (tau = 1/2 -+ sqrt(3)/6); far from the boundary only they bind, so T is their closed form
+    (with the 0.5 % margin kept for the sampled check), and a dense sampling stays within."""
+    start, goal = np.array([0.01, 0.0]), np.array([0.09, 0.05])
+    d = float(np.linalg.norm(goal - start))
+    move = plan_move(mech, start, np.zeros(2), np.zeros(2), goal, LIMITS)
+    assert isinstance(move, Move)
+    expected = max(15 / 8 * d / (0.995 * LIMITS.max_velocity),
+                   np.sqrt(10 / np.sqrt(3) * d / (0.995 * LIMITS.max_acceleration)))
+    assert move.duration == pytest.approx(expected, rel=1e-4)
+    _, v, a = move.sample(np.linspace(0.0, move.duration, 20001))
+    assert np.linalg.norm(v, axis=1).max() == pytest.approx(0.995 * LIMITS.max_velocity, rel=1e-3) or \
+        np.linalg.norm(a, axis=1).max() == pytest.approx(0.995 * LIMITS.max_acceleration, rel=1e-3)
+    assert np.linalg.norm(v, axis=1).max() <= LIMITS.max_velocity
+    assert np.linalg.norm(a, axis=1).max() <= LIMITS.max_acceleration
+
+
+def test_one_time_and_many_times_sample_the_same_chained_move(rng):
+    first = Move(0.0, 0.7, quintic(rng.normal(size=2), rng.normal(size=2), rng.normal(size=2),
+                                   np.array([0.1, 0.2]), 0.7), np.array([0.3, -0.1]),
+                 then=Move(0.7, 0.5, quintic(np.array([0.1, 0.2]), np.zeros(2), np.zeros(2),
+                                             np.array([0.3, -0.1]), 0.5), np.array([0.3, -0.1])))
+    ts = np.concatenate([[-0.1, 0.0, 0.7, 1.2], rng.uniform(-0.2, 1.5, 40)])
+    P, V, A = first.sample(ts)
+    for i, t in enumerate(ts):
+        p, v, a = first.sample(float(t))
+        np.testing.assert_allclose(np.stack([p, v, a]), np.stack([P[i], V[i], A[i]]), rtol=1e-12, atol=1e-12)
+
+
+FAST = Limits(max_velocity=2.0, max_acceleration=50.0, f_min=1.0)  # the inertia makes cables slacken
+
+
+@pytest.mark.parametrize("limits, k, goal", [(LIMITS, 2, (0.2, -0.2)), (LIMITS, 9, (0.2, -0.2)),
+                                             (LIMITS, 20, (0.2, -0.2)), (FAST, 0, (-0.1, -0.1)),
+                                             (FAST, 0, (-0.05, 0.1)), (FAST, 1, (-0.1, -0.1))])
+def test_the_planned_duration_is_the_first_admissible_one_of_the_grid(mech, limits, k, goal):
+    """The planner checks the model on the shortest candidate within the limits first; checking
+    every candidate of the same grid on its own, with the public dynamics, finds the same one.
+    With FAST limits the shortest kinematic candidate asks a cable to push, so the model decides."""
+    from cableloop_sim import trajectory as tr
+    gen = ReferenceGenerator(mech, limits)
+    if k:
+        gen.set_goal([0.1, 0.1], 0.0)
+        run(gen, 0.0, 0.02 * k)
+    p0, v0, a0, goal = gen.p, gen.v, gen.a, np.array(goal)
+    T = tr._fastest(mech, p0, v0, a0, goal, limits, None)
+    T_lo = tr._lower_bound(p0, v0, a0, goal, limits)
+    grid = [T_lo] + [T_lo * f * g for f in (1.0, 2.0, 4.0, 8.0, 16.0, 32.0) for g in np.geomspace(1.0, 2.0, 13)[:-1]]
+    tau = np.linspace(0.0, 1.0, limits.samples)
+
+    def kinematic(Tc: float) -> bool:
+        _, V, A = Move(0.0, Tc, quintic(p0, v0, a0, goal, Tc), goal).sample(tau * Tc)
+        return bool(np.linalg.norm(V, axis=1).max() <= 0.995 * limits.max_velocity and
+                    np.linalg.norm(A, axis=1).max() <= 0.995 * limits.max_acceleration)
+
+    def admissible(Tc: float) -> bool:
+        P, V, A = Move(0.0, Tc, quintic(p0, v0, a0, goal, Tc), goal).sample(tau * Tc)
+        if not kinematic(Tc) or not mech.footprint.contains(P).all():
+            return False
+        d = mech.dynamics(P, V, A)
+        return bool(np.all(d.tensions >= limits.f_min) and np.all(d.spring_forces >= 0))
+    expected = next((Tc for Tc in grid if admissible(Tc)), None)
+    assert T == pytest.approx(expected, rel=1e-12)
+    if limits is FAST:  # the case the shortcut must not get wrong
+        assert next(Tc for Tc in grid if kinematic(Tc)) < expected
