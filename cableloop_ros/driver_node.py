@@ -32,6 +32,7 @@ DEFAULTS = {
     "fast_publish_rate": 20.0,  # Hz of wall-clock time: how often fast mode publishes
 }
 MODES = ("realtime", "fast", "lockstep")
+CATCH_UP_CHUNKS = 3  # publish periods stepped per real-time tick at most
 
 
 class DriverNode(CableloopNode):
@@ -112,7 +113,9 @@ class DriverNode(CableloopNode):
             self._wall0 = now - (self.sim.state().time - self._t0_sim) / self.params["real_time_factor"]
         due = (now - self._wall0) * self.params["real_time_factor"] - (self.sim.state().time - self._t0_sim)
         chunks = int(due / (self.steps_per_publish * self.dt) + 1e-9)
-        for _ in range(min(chunks, 50)):  # catch up, but never spiral
+        # catch up after a stall a few chunks per tick: one long callback would hold the shared
+        # executor (and every goal behind it) for milliseconds
+        for _ in range(min(chunks, CATCH_UP_CHUNKS)):
             self._command()
             self.sim.step(self.steps_per_publish)
             self.publish_state()

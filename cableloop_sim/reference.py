@@ -6,7 +6,7 @@ feed-forward force of ``mech.dynamics``), and the model's cable tensions and spr
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -56,6 +56,7 @@ class ReferenceGenerator:
         self.limits = limits
         self.out_of_workspace = out_of_workspace
         self.payload = np.zeros(mech.dof)
+        self._last_eval: tuple | None = None
         p = mech.home.copy() if start is None else as_batch(start, mech.dof, "start")[0][0]
         self.p, self.v, self.a = p, np.zeros(mech.dof), np.zeros(mech.dof)
         self.move: Move | None = None
@@ -117,7 +118,17 @@ class ReferenceGenerator:
 
     def evaluate(self, t: float) -> Setpoint:
         """The model at the present reference. The state is kept valid by construction (goals and
-        teleop are checked), so the families' batch hooks are called directly: this runs every cycle."""
+        teleop are checked), so the families' batch hooks are called directly: this runs every cycle.
+        An unchanged state (holding, or the first cycle of a new move, whose quintic starts
+        exactly at the present p, v, a) reuses the last evaluation."""
+        key = (self.p.tobytes(), self.v.tobytes(), self.a.tobytes(), self.payload.tobytes(), self.limits.f_min)
+        if self._last_eval is not None and self._last_eval[0] == key:
+            return replace(self._last_eval[1], time=t)
+        sp = self._evaluate(t)
+        self._last_eval = (key, sp)
+        return sp
+
+    def _evaluate(self, t: float) -> Setpoint:
         m = self.mech
         P, V, A = self.p[None], self.v[None], self.a[None]
         q, delta, lengths = m._ik(P)

@@ -179,3 +179,16 @@ def test_the_planned_duration_is_the_first_admissible_one_of_the_grid(mech, limi
     assert T == pytest.approx(expected, rel=1e-12)
     if limits is FAST:  # the case the shortcut must not get wrong
         assert next(Tc for Tc in grid if kinematic(Tc)) < expected
+
+
+def test_a_held_reference_follows_a_new_payload_at_once(mech):
+    """Holding, every cycle has the same state and reuses its evaluation: a new payload must
+    still change the tensions at the next cycle, to those of the statics with that payload."""
+    gen = ReferenceGenerator(mech, LIMITS)
+    before = gen.update(0.004, 0.004)
+    assert gen.update(0.008, 0.004).time == 0.008
+    gen.set_payload([0.0, -5.0])
+    after = gen.update(0.012, 0.004)
+    st = mech.statics(gen.p, np.array([0.0, -5.0]))
+    np.testing.assert_allclose(after.tensions, st.tensions, rtol=1e-12)
+    assert not np.allclose(after.tensions, before.tensions)
