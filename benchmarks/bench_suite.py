@@ -1,7 +1,9 @@
 """Speed of the node suite (issue 4). Prints figures; asserts nothing.
 
 - goal-to-set-point latency in process (p50, p99): a goal published by a client node until the
-  first ``/cableloop/slider_setpoints`` computed from it arrives back at that node;
+  first ``/cableloop/slider_setpoints`` computed from it arrives back at that node, split into the
+  wait before the goal callback runs (the executor busy with the driver and the cycles) and the
+  kinematics node's own time from the goal to the set-point's publication (planning included);
 - the driver's achieved real-time factor at 1 kHz physics with every topic published, in
   real-time mode (target: holds 1.0) and in fast mode against the bare ``Simulator`` on the same
   model (target: >= 0.8 of it).
@@ -27,19 +29,22 @@ MECH = "planar_symmetric"
 
 
 def latency(n: int = 200, interval: float = 0.03) -> np.ndarray:
-    """Latencies (s) of ``n`` goals sent ``interval`` apart (short: each interrupts a move)."""
+    """Per goal of ``n`` sent ``interval`` apart (short: each interrupts a move), in s: the
+    end-to-end latency, the wait until the goal callback runs, and the node's own time from
+    that callback to the set-point's publication; (n, 3)."""
     suite = Suite(SuiteConfig(mechanism=MECH, mode="realtime", domain_id=95)).start()
     try:
         kin = suite["kinematics"]
         probe = suite.add_node(Probe(context=suite.context, watch=(topics.SLIDER_SETPOINTS,)))
         sent: dict[str, float] = {}
-        out: list[float] = []
+        out: list[tuple[float, float, float]] = []
 
         def on(topic: str, msg) -> None:
-            if "t" in sent and kin.last_goal_cycle_ns is not None:
+            if "t" in sent and kin.last_goal_cycle_ns is not None and kin.last_goal_timing is not None:
                 stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
                 if stamp == kin.last_goal_cycle_ns and kin.last_goal_cycle_ns != sent.get("seen"):
-                    out.append(time.perf_counter() - sent["t"])
+                    t_in, t_out = kin.last_goal_timing
+                    out.append((time.perf_counter() - sent["t"], t_in - sent["t"], t_out - t_in))
                     sent["seen"] = kin.last_goal_cycle_ns
         probe.listen(on)
         suite.spin_background()
@@ -78,9 +83,12 @@ def bare_rtf(seconds: float = 3.0) -> float:
 
 def main() -> None:
     for what, n, interval in (("from rest", 60, 0.6), ("while moving", 200, 0.03)):
-        lat = latency(n, interval) * 1e3
-        print(f"goal-to-set-point latency in process, goals {what} ({len(lat)}): p50 {np.percentile(lat, 50):.2f} ms, "
-              f"p99 {np.percentile(lat, 99):.2f} ms, max {lat.max():.2f} ms (target p99 < 2 ms)")
+        rows = latency(n, interval) * 1e3
+        lat, wait, node = rows.T
+        q = lambda x: f"p50 {np.percentile(x, 50):.2f} ms, p99 {np.percentile(x, 99):.2f} ms"  # noqa: E731
+        print(f"goal-to-set-point latency in process, goals {what} ({len(lat)}): {q(lat)}, max {lat.max():.2f} ms "
+              f"(target p99 < 2 ms); of which the wait for the executor {q(wait)}, "
+              f"the kinematics node from goal to set-point {q(node)}")
     rt = suite_rtf("realtime", 8.0)
     print(f"driver, real-time mode, 1 kHz physics, all topics: real-time factor {rt:.3f} (target 1.0)")
     # this host's speed drifts by tens of percent over seconds: pairs measured back to back, median

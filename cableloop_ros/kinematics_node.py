@@ -9,6 +9,7 @@ rejected/clamped outside the workspace, ERROR malformed) and ``...: teleop``.
 """
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from cableloop_sim.reference import ReferenceGenerator
@@ -44,11 +45,14 @@ class KinematicsNode(CableloopNode):
         self.period = 1.0 / self.params["rate"]
         self.frame = self.params["frame_id"]
         self._pending: list[tuple[str, Any]] = []
+        self._goal_in: float | None = None
         self.inputs_received = 0
         self.cycles = 0
         self._last_t: float | None = None
         self._last_stamp: int | None = None
         self.last_goal_cycle_ns: int | None = None
+        # perf_counter() when the last goal reached its callback and when its set-point was out
+        self.last_goal_timing: tuple[float, float] | None = None
         T = topics
         self._pub_target = self.create_publisher(T.TARGET.msg_class, T.TARGET.name, T.TARGET.qos)
         self._pub_set = self.create_publisher(T.SLIDER_SETPOINTS.msg_class, T.SLIDER_SETPOINTS.name, T.SLIDER_SETPOINTS.qos)
@@ -72,6 +76,7 @@ class KinematicsNode(CableloopNode):
     # -- inputs: validated on arrival, applied at the next cycle ---------------------
     @guarded
     def _on_goal(self, msg) -> None:
+        arrived = time.perf_counter()
         self.inputs_received += 1
         try:
             goal = point_array(msg, self.mech.dof, frame_ids=(self.frame, ""))
@@ -79,6 +84,8 @@ class KinematicsNode(CableloopNode):
             self.report("goal", "ERROR", f"goal rejected: {exc}; keeping the last valid goal")
             return
         self._pending.append(("goal", goal))
+        if self._goal_in is None:  # several goals in one cycle: timed from the first
+            self._goal_in = arrived
         if self.params["cycle_source"] != "external":
             # answer at once (an extra cycle off the grid) rather than at the next grid cycle:
             # goal-to-set-point latency is then the planning time, not up to a whole period
@@ -159,6 +166,8 @@ class KinematicsNode(CableloopNode):
         m = self.mech
         self._pub_set.publish(joint_state(m.actuator_names, sp.actuator_positions, sp.actuator_velocities,
                                           sp.actuator_forces, stamp))  # first: the driver waits for it
+        if self._goal_in is not None:
+            self.last_goal_timing, self._goal_in = (self._goal_in, time.perf_counter()), None
         self._pub_target.publish(point_stamped(sp.position, self.frame, stamp))
         self._pub_ten.publish(joint_state(m.cable_names, sp.cable_lengths, None, sp.tensions, stamp))
         if m.spring_names:

@@ -178,17 +178,19 @@ def _lower_bound(p0, v0, a0, goal, limits: Limits) -> float:
                float(np.linalg.norm(v0)) / limits.max_acceleration, 1e-3)
 
 
+GRID = np.concatenate([[1.0], (2.0 ** np.arange(6))[:, None] * np.geomspace(1.0, 2.0, 13)[None, :-1]], axis=None)
+"""Candidate durations in units of the lower bound: the bound, then 12 per octave up to 64x."""
+
+
 def _fastest(mech, p0, v0, a0, goal, limits: Limits, f) -> float | None:
-    """The shortest admissible duration on a geometric grid from the lower bound up to 64x it,
-    candidates evaluated in batches (the bound alone first: from rest it usually is admissible)."""
+    """The shortest admissible duration of the grid :data:`GRID` times the lower bound. All
+    candidates are checked against the limits at once (cheap); the model then only on the
+    shortest within them, and on the next ones in chunks only if it fails (from rest the bound
+    itself usually is the answer)."""
     T_lo = _lower_bound(p0, v0, a0, goal, limits)
-    tau = np.linspace(0.0, 1.0, limits.samples)
-    for lo_factor in (None, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0):
-        grid = np.array([T_lo]) if lo_factor is None else T_lo * lo_factor * np.geomspace(1.0, 2.0, 13)[:-1]
-        ok = _admissible_batch(mech, p0, v0, a0, goal, grid, tau, f, limits)
-        if ok.any():
-            return float(grid[int(np.argmax(ok))])
-    return None
+    grid = T_lo * GRID
+    i = _first_admissible(mech, p0, v0, a0, goal, grid, np.linspace(0.0, 1.0, limits.samples), f, limits)
+    return None if i is None else float(grid[i])
 
 
 def _braking(mech, p0, v0, a0, limits: Limits, f) -> tuple[float, np.ndarray] | None:
@@ -201,7 +203,7 @@ def _braking(mech, p0, v0, a0, limits: Limits, f) -> tuple[float, np.ndarray] | 
         p_stop = p0 + v0 * T / 2
         if not mech.footprint.contains(p_stop[None])[0]:
             continue
-        if _admissible_batch(mech, p0, v0, a0, p_stop, np.array([T]), tau, f, limits)[0]:
+        if _first_admissible(mech, p0, v0, a0, p_stop, np.array([T]), tau, f, limits) is not None:
             return float(T), p_stop
     return None
 
@@ -217,10 +219,10 @@ def _why_not(mech, p0, v0, a0, goal, limits: Limits, f) -> Rejection:
     return Rejection(f"no admissible path to {_fmt(goal)}: {why.message}", bad, why.slack_cables)
 
 
-def _admissible_batch(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits) -> np.ndarray:
-    """Which durations Ts (ascending) give an admissible path (limits, footprint, workspace, taut
-    cables). The model is evaluated on the shortest candidate within the limits first and on the
-    others only if it fails: the kinematic limits are cheap, the model is not."""
+def _first_admissible(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits, chunk: int = 12) -> int | None:
+    """Index of the first of the ascending durations Ts whose path is admissible (limits,
+    footprint, workspace, taut cables), or None. The kinematic limits are checked for all at
+    once; the model, which costs far more, on the first candidate within them, then in chunks."""
     P, V, A = _samples_batch(p0, v0, a0, goal, np.asarray(Ts, float), tau)  # (k, s, dof)
     k, s, d = P.shape
     # the limits are strict (checked on samples, so with a margin for the peaks between them);
@@ -229,17 +231,16 @@ def _admissible_batch(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits) ->
     a_cap = max(limits.max_acceleration * MARGIN, float(np.linalg.norm(a0)) * (1 + 1e-9))
     ok = np.einsum("ksd,ksd->ks", V, V).max(axis=1) <= v_cap**2
     ok &= np.einsum("ksd,ksd->ks", A, A).max(axis=1) <= a_cap**2
-    first = int(np.argmax(ok))
-    if ok[first] and _model_ok(mech, P[first], V[first], A[first], f, limits).all():
-        ok[first + 1:] = False  # the caller takes the shortest: the rest need no model
-        return ok
-    if ok[first]:
-        ok[first] = False
-    if ok.any():
-        sel = np.flatnonzero(ok)
+    cand = np.flatnonzero(ok)
+    for lo, hi in [(0, 1)] + [(j, j + chunk) for j in range(1, len(cand), chunk)]:
+        sel = cand[lo:hi]
+        if sel.size == 0:
+            break
         good = _model_ok(mech, P[sel].reshape(-1, d), V[sel].reshape(-1, d), A[sel].reshape(-1, d), f, limits)
-        ok[sel] = good.reshape(len(sel), s).all(axis=1)
-    return ok
+        good = good.reshape(len(sel), s).all(axis=1)
+        if good.any():
+            return int(sel[int(np.argmax(good))])
+    return None
 
 
 def _model_ok(mech, P, V, A, f, limits) -> np.ndarray:

@@ -37,6 +37,8 @@ def test_goal_inside_the_workspace_is_reached(cableloop_suite_factory, mechanism
     h.publish_goal(goal)
     h.wait_for_status("cableloop_kinematics: goal", "OK", timeout=0.1)
     assert "following goal" in h.status("cableloop_kinematics: goal")[1]
+    t_in, t_out = h.suite["kinematics"].last_goal_timing  # what the latency benchmark reads
+    assert 0 < t_out - t_in < 5.0
     h.wait_until(lambda: np.allclose(h.target(), goal, atol=1e-12), timeout=5.0, what="the path to end")
     h.advance(0.5)
     sp = h.setpoints()
