@@ -32,7 +32,17 @@ DEFAULTS = {
     "fast_publish_rate": 20.0,  # Hz of wall-clock time: how often fast mode publishes
 }
 MODES = ("realtime", "fast", "lockstep")
-CATCH_UP_CHUNKS = 3  # publish periods stepped per real-time tick at most
+CATCH_UP_CHUNKS = 3  # publish periods a real-time tick steps at once when it is late
+
+
+def catch_up(behind: int) -> int:
+    """Publish periods to step in one real-time tick when ``behind`` are due. A small lateness
+    is made up at once; a longer stall by half the backlog per tick (at most 50), so that one
+    callback never holds the shared executor (and every goal behind it) for long, while the
+    backlog still shrinks whenever the host can keep up at all."""
+    if behind <= CATCH_UP_CHUNKS:
+        return max(behind, 0)
+    return min(max(CATCH_UP_CHUNKS, (behind + 1) // 2), 50)
 
 
 class DriverNode(CableloopNode):
@@ -113,9 +123,7 @@ class DriverNode(CableloopNode):
             self._wall0 = now - (self.sim.state().time - self._t0_sim) / self.params["real_time_factor"]
         due = (now - self._wall0) * self.params["real_time_factor"] - (self.sim.state().time - self._t0_sim)
         chunks = int(due / (self.steps_per_publish * self.dt) + 1e-9)
-        # catch up after a stall a few chunks per tick: one long callback would hold the shared
-        # executor (and every goal behind it) for milliseconds
-        for _ in range(min(chunks, CATCH_UP_CHUNKS)):
+        for _ in range(catch_up(chunks)):
             self._command()
             self.sim.step(self.steps_per_publish)
             self.publish_state()

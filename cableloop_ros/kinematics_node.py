@@ -158,6 +158,7 @@ class KinematicsNode(CableloopNode):
         t = stamp * 1e-9
         dt = self.period if self._last_t is None or t <= self._last_t else t - self._last_t
         self._last_t = t
+        goal_in, self._goal_in = self._goal_in, None  # cleared even if this cycle fails
         reports = self._apply_inputs(t)
         was_stopped = self.generator.teleop.stopped_at_boundary
         sp = self.generator.update(t, dt)
@@ -166,8 +167,8 @@ class KinematicsNode(CableloopNode):
         m = self.mech
         self._pub_set.publish(joint_state(m.actuator_names, sp.actuator_positions, sp.actuator_velocities,
                                           sp.actuator_forces, stamp))  # first: the driver waits for it
-        if self._goal_in is not None:
-            self.last_goal_timing, self._goal_in = (self._goal_in, time.perf_counter()), None
+        if goal_in is not None:
+            self.last_goal_timing = (goal_in, time.perf_counter())
         self._pub_target.publish(point_stamped(sp.position, self.frame, stamp))
         self._pub_ten.publish(joint_state(m.cable_names, sp.cable_lengths, None, sp.tensions, stamp))
         if m.spring_names:

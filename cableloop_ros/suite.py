@@ -401,30 +401,38 @@ def install_signal_handlers(suite: Suite) -> None:
 def run_single_node(cls: type, args: Iterable[str] | None = None) -> None:
     """``main()`` of a node module: one node, its own context, parameters from ``--ros-args``.
 
-    SIGINT/SIGTERM only set a flag; the node is torn down after the spin loop returns. Letting
-    rclpy's own handler shut the context down mid-spin races with a pending take
-    (``RuntimeError: Unable to convert call argument``) and could leave the process hanging."""
+    The first SIGINT/SIGTERM only sets a flag, and the node is torn down after the spin loop
+    returns: letting rclpy's own handler shut the context down mid-spin races with a pending
+    take (``RuntimeError: Unable to convert call argument``) and could leave the process hanging.
+    It also re-arms the default action, so a second signal stops a node stuck in a callback."""
     import sys
     argv = list(sys.argv if args is None else args)
     stop = threading.Event()
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
 
     def handler(signum: int, frame: Any) -> None:
         stop.set()
-    signal.signal(signal.SIGINT, handler)
-    signal.signal(signal.SIGTERM, handler)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    for sig in previous:
+        signal.signal(sig, handler)
     context = Context()
-    rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
-    node = cls(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
     try:
-        while not stop.is_set() and context.ok():
-            executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
+        node = cls(context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        try:
+            while not stop.is_set() and context.ok():
+                executor.spin_once(timeout_sec=0.05)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            executor.remove_node(node)
+            executor.shutdown(timeout_sec=1.0)
+            node.destroy_node()
     finally:
-        executor.remove_node(node)
-        executor.shutdown(timeout_sec=1.0)
-        node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
+        for sig, old in previous.items():
+            signal.signal(sig, old)

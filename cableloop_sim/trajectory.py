@@ -229,8 +229,9 @@ def _first_admissible(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits, ch
     # only a state already beyond them (limits changed) is tolerated as it is
     v_cap = max(limits.max_velocity * MARGIN, float(np.linalg.norm(v0)) * (1 + 1e-9))
     a_cap = max(limits.max_acceleration * MARGIN, float(np.linalg.norm(a0)) * (1 + 1e-9))
-    ok = np.einsum("ksd,ksd->ks", V, V).max(axis=1) <= v_cap**2
-    ok &= np.einsum("ksd,ksd->ks", A, A).max(axis=1) <= a_cap**2
+    # (1 + 1e-9): a sample exactly at a peak, e.g. tau = 1/2 from rest, meets it up to rounding
+    ok = np.einsum("ksd,ksd->ks", V, V).max(axis=1) <= (v_cap * (1 + 1e-9))**2
+    ok &= np.einsum("ksd,ksd->ks", A, A).max(axis=1) <= (a_cap * (1 + 1e-9))**2
     cand = np.flatnonzero(ok)
     for lo, hi in [(0, 1)] + [(j, j + chunk) for j in range(1, len(cand), chunk)]:
         sel = cand[lo:hi]

@@ -125,7 +125,10 @@ def _joint_names(names: tuple) -> tuple:
 def _float64s(field: str, values: object, length: int) -> array.array:
     """A float64[] field, checked finite and of ``length``. An ``array('d')`` is taken by the
     message as it is, where a list is checked element by element in Python."""
-    a = np.asarray(values, dtype=float) if isinstance(values, np.ndarray) else None
+    try:
+        a = np.asarray(values, dtype=float) if isinstance(values, np.ndarray) else None
+    except (TypeError, ValueError):
+        a = None
     if a is None or a.ndim != 1 or a.shape[0] != length or not np.isfinite(a).all():
         a = finite_vector(field, values, length)  # the slow path names what is wrong
     return array.array("d", np.ascontiguousarray(a).tobytes())

@@ -78,9 +78,9 @@ def test_each_node_runs_as_its_own_process(tmp_path):
                               "--wait", "15"], capture_output=True, text=True, timeout=120, env=env)
         assert out.returncode == 0 and "OK: following goal" in out.stdout, out.stdout + out.stderr
     finally:
-        for p in procs:
+        for p, sig in zip(procs, (signal.SIGINT, signal.SIGTERM, signal.SIGINT)):  # both stop a node cleanly
             if p.poll() is None:
-                p.send_signal(signal.SIGINT)
+                p.send_signal(sig)
         codes = []
         for p in procs:
             try:
@@ -94,6 +94,47 @@ def test_each_node_runs_as_its_own_process(tmp_path):
     assert codes == [0, 0, 0], logs_text
     for name, text in logs_text.items():
         assert "Traceback" not in text, (name, text)
+
+
+STUCK_NODE = """
+import sys, time
+from rclpy.node import Node
+from cableloop_ros.suite import run_single_node
+
+class Stuck(Node):
+    def __init__(self, **kw):
+        super().__init__("stuck", **kw)
+        self.create_timer(0.05, self.block)
+
+    def block(self):
+        print("blocking", flush=True)
+        time.sleep(60)
+
+run_single_node(Stuck, [sys.argv[0]])
+"""
+
+
+@pytest.mark.parametrize("second, code", [(signal.SIGTERM, -signal.SIGTERM), (signal.SIGINT, 0)])
+def test_a_second_signal_stops_a_node_stuck_in_a_callback(tmp_path, second, code):
+    """The first signal asks the spin loop to stop, which a callback that never returns would
+    ignore; the second one acts at once (SIGTERM: the default action; SIGINT: KeyboardInterrupt)."""
+    script = tmp_path / "stuck.py"
+    script.write_text(STUCK_NODE)
+    env = {**os.environ, "ROS_DOMAIN_ID": "51", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    proc = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        assert proc.stdout.readline().strip() == "blocking"
+        proc.send_signal(signal.SIGINT)
+        time.sleep(0.5)
+        assert proc.poll() is None  # still inside the callback
+        proc.send_signal(second)
+        assert proc.wait(timeout=10) == code
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
 
 
 def test_domain_leases_are_unique_on_the_host():

@@ -84,6 +84,13 @@ def test_joint_state_nan_and_length_are_named(field):
     setattr(msg, field, [1.0, math.nan])
     with pytest.raises(MessageError, match=field):
         C.joint_state_arrays(msg, ["a"])
+    # numpy arrays take a fast path; what is wrong is named all the same
+    for bad, words in ((np.array(["x", "y"]), "not a numeric array"), (np.array([1.0, np.inf]), r"\[1\] is inf"),
+                       (np.zeros(3), "expected 2 values"), (np.zeros((2, 1)), "1-D")):
+        with pytest.raises(MessageError, match=f"{field}.*{words}"):
+            C.joint_state(["a", "b"], **{field: bad})
+    out = C.joint_state(["a", "b"], **{field: np.array([1, 2], dtype=np.int32)})
+    assert list(getattr(out, field)) == [1.0, 2.0]
 
 
 def test_joint_state_names_must_be_unique_strings():
