@@ -19,6 +19,7 @@ ROUTINGS: dict[str, str] = {
     "planar_spring_loaded_symmetric": "spring_loaded",
     "spatial_spring_loaded_symmetric": "spring_loaded",
     "planar_spring_loaded_nonsymmetric": "spring_loaded",
+    "planar_spool_spring": "spring_loaded",
     "planar_spool": "spool",
     "spatial_spool": "spool",
     "planar_three_loop": "three_loop",

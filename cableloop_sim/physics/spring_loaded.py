@@ -1,5 +1,6 @@
 """Routing of the spring-loaded cable loops (ch. 3 and 4): ``planar_symmetric``,
-``spatial_symmetric`` and ``planar_nonsymmetric``.
+``spatial_symmetric`` and ``planar_nonsymmetric``, and the concept of Fig. 3.1(a)
+(``planar_simple_spool``: piece a on the slider alone, piece b on the spring carriage alone).
 
 Loop i has a slider ``slider<i>`` (position servo) and a spring carriage ``spring<i>`` (the spring
 f_o + k delta on its joint, delta = the joint position), both on guides parallel to the block's
@@ -16,7 +17,8 @@ n_a = alpha_a l_m + beta_a delta, n_b = alpha_b l_m + beta_b delta (``mech.routi
 piece's length is therefore |PA_i| - alpha_a l_m - beta_a delta + const (resp. B_i), so
 Eqs. 3.24/3.25 (symmetric, 4.1/4.2 spatial) and 3.2/3.3 (non-symmetric) hold by construction, and
 the carriage balances f_s = beta_a f_a + beta_b f_b (3.32: 2 f_a + 2 f_b; 3.9: 2 f_b), the slider
-f_m = -(alpha_a f_a + alpha_b f_b) (3.42).
+f_m = -(alpha_a f_a + alpha_b f_b) (3.42). A piece with alpha = 0 ends on the carriage instead
+(beta = +-1: Fig. 3.1a, f_s = f_b, f_m = f_a).
 
 Layout (drawing only; lengths are what count): the planar loops' blocks lie in horizontal
 planes under the table, one depth per loop, reached by vertical drops under the corner pulleys;
@@ -89,6 +91,9 @@ def build(b: ModelBuilder) -> None:
             route = b.cable(f"{side}{i + 1}", first)
             for k, v in enumerate(vias):
                 route.via(v, name=f"{side}{i + 1}_guide{k}")
+            if alpha == 0:  # Fig. 3.1a: the piece ends on the spring carriage (n_b = delta)
+                route.attach(carriage, -beta, offset=sign * g * nrm)
+                continue
             if beta != 0:
                 route.around(carriage, -beta, offset=sign * g * nrm, width=sign * 2 * g * nrm)
             route.attach(slider, -alpha, offset=sign * g * nrm)

@@ -19,7 +19,7 @@ cables:
   cable_stiffness: 2.0e4
   cable_damping: 50.0
 actuators:
-  max_actuator_force: 60.0
+  max_actuator_force: 150.0     # N: a spool carries the whole cable tension (f_m = f_a), up to max_tension
   servo_kp: 2000.0
   servo_kv: 40.0
 simulation:

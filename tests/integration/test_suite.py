@@ -211,7 +211,7 @@ def test_driver_stopped_goes_stale_and_recovers(cableloop_suite_factory, mechani
 
 @pytest.mark.parametrize("mechanism", ["planar_symmetric", "planar_nonsymmetric", "spatial_symmetric",
                                        "planar_four_spool", "spatial_six_spool", "planar_three_loop",
-                                       "planar_decoupled"])
+                                       "planar_decoupled", "planar_simple_spool"])
 def test_the_suite_runs_for_every_mechanism(cableloop_suite_factory, mechanism):
     h = cableloop_suite_factory(mechanism=mechanism)
     lo, hi = h.mech.footprint.lower, h.mech.footprint.upper

@@ -81,9 +81,7 @@ def test_eqs_3_24_3_25_and_3_2_3_3_hold_by_construction(name, simulator):
     for j, c in enumerate(sim.cables):
         i = j // 2 + 1
         alpha, beta = (aa, ba) if j % 2 == 0 else (ab, bb)
-        expected = {f"slider{i}": -alpha}
-        if beta:
-            expected[f"spring{i}"] = -beta
+        expected = {k: v for k, v in ((f"slider{i}", -alpha), (f"spring{i}", -beta)) if v}
         assert {k: v for k, v in c.coefficients.items() if v} == expected
     _lengths_constant_along_ik(sim, random_poses(mech, 25, np.random.default_rng(7), shrink=0.98))
 
