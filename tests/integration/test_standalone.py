@@ -3,6 +3,7 @@ process (``python -m cableloop_ros.<node>``), and the host-wide ROS domain lease
 from __future__ import annotations
 
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -124,7 +125,8 @@ def test_a_second_signal_stops_a_node_stuck_in_a_callback(tmp_path, second, code
     proc = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
     try:
-        assert proc.stdout.readline().strip() == "blocking"
+        ready, _, _ = select.select([proc.stdout], [], [], 60)  # never hang the suite on a dead start
+        assert ready and proc.stdout.readline().strip() == "blocking"
         proc.send_signal(signal.SIGINT)
         time.sleep(0.5)
         assert proc.poll() is None  # still inside the callback
