@@ -59,6 +59,29 @@ def latency(n: int = 200, interval: float = 0.03) -> np.ndarray:
         suite.stop()
 
 
+def planning() -> tuple[float, float]:
+    """Median time (s) of ``plan_move`` for a goal from rest and for one interrupting a move, the
+    planner alone (the largest part of the kinematics node's answer to a goal)."""
+    from cableloop_sim.reference import ReferenceGenerator
+    from cableloop_sim.trajectory import Limits, plan_move
+    mech = load_mechanism(MECH)
+    limits = Limits(0.2, 1.0, mech.config["min_tension"])
+    gen = ReferenceGenerator(mech, limits)
+    gen.set_goal([0.1, 0.1], 0.0)
+    for k in range(1, 26):
+        gen.update(0.004 * k, 0.004)  # 0.1 s into the move
+    states = {"rest": (np.zeros(2), np.zeros(2), np.zeros(2)), "moving": (gen.p, gen.v, gen.a)}
+    out = []
+    for p0, v0, a0 in states.values():
+        times = []
+        for i in range(300):
+            t0 = time.perf_counter()
+            plan_move(mech, p0, v0, a0, np.array([0.02, 0.01]) if i % 2 else np.array([0.03, -0.01]), limits)
+            times.append(time.perf_counter() - t0)
+        out.append(float(np.median(times)))
+    return out[0], out[1]
+
+
 def suite_rtf(mode: str, wall: float) -> float:
     suite = Suite(SuiteConfig(mechanism=MECH, mode=mode, domain_id=96 if mode == "realtime" else 97)).start()
     try:
@@ -89,6 +112,9 @@ def main() -> None:
         print(f"goal-to-set-point latency in process, goals {what} ({len(lat)}): {q(lat)}, max {lat.max():.2f} ms "
               f"(target p99 < 2 ms); of which the wait for the executor {q(wait)}, "
               f"the kinematics node from goal to set-point {q(node)}")
+    rest, moving = planning()
+    print(f"planning alone (plan_move, median of 300): goal from rest {rest * 1e3:.2f} ms, goal interrupting a move "
+          f"{moving * 1e3:.2f} ms")
     rt = suite_rtf("realtime", 8.0)
     print(f"driver, real-time mode, 1 kHz physics, all topics: real-time factor {rt:.3f} (target 1.0)")
     # this host's speed drifts by tens of percent over seconds: pairs measured back to back, median
