@@ -224,7 +224,7 @@ def _first_admissible(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits, ch
     footprint, workspace, taut cables), or None. The kinematic limits are checked for all at
     once; the model, which costs far more, on the first candidate within them, then in chunks."""
     P, V, A = _samples_batch(p0, v0, a0, goal, np.asarray(Ts, float), tau)  # (k, s, dof)
-    k, s, d = P.shape
+    _, s, d = P.shape
     # the limits are strict (checked on samples, so with a margin for the peaks between them);
     # only a state already beyond them (limits changed) is tolerated as it is
     v_cap = max(limits.max_velocity * MARGIN, float(np.linalg.norm(v0)) * (1 + 1e-9))

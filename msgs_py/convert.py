@@ -181,9 +181,14 @@ def wrench_stamped(f: object, frame_id: str = "world", stamp: Stamp = 0) -> Wren
 
 def force_array(msg: WrenchStamped, dim: int) -> np.ndarray:
     """Force of shape (dim,); the torque is checked finite and not used."""
-    finite_vector("wrench.torque", [msg.wrench.torque.x, msg.wrench.torque.y,
-                                     msg.wrench.torque.z])
-    return _xyz("wrench.force", msg.wrench.force, dim)
+    return _linear_part("wrench.force", msg.wrench.force, "wrench.torque", msg.wrench.torque, dim)
+
+
+def _linear_part(field: str, vec: object, unused_field: str, unused: object, dim: int) -> np.ndarray:
+    """x, y[, z] of ``vec`` (see :func:`_xyz`); the part the end-effector point cannot use
+    (a torque, an angular velocity) must still be finite."""
+    finite_vector(unused_field, [unused.x, unused.y, unused.z])
+    return _xyz(field, vec, dim)
 
 
 def twist_stamped(v: object, frame_id: str = "world", stamp: Stamp = 0) -> TwistStamped:
@@ -194,6 +199,4 @@ def twist_stamped(v: object, frame_id: str = "world", stamp: Stamp = 0) -> Twist
 
 def twist_linear(msg: TwistStamped, dim: int) -> np.ndarray:
     """Linear velocity of shape (dim,); the angular part is checked finite and not used."""
-    finite_vector("twist.angular", [msg.twist.angular.x, msg.twist.angular.y,
-                                     msg.twist.angular.z])
-    return _xyz("twist.linear", msg.twist.linear, dim)
+    return _linear_part("twist.linear", msg.twist.linear, "twist.angular", msg.twist.angular, dim)

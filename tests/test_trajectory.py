@@ -164,14 +164,18 @@ def test_the_planned_duration_is_the_first_admissible_one_of_the_grid(mech, limi
     grid = [T_lo] + [T_lo * f * g for f in (1.0, 2.0, 4.0, 8.0, 16.0, 32.0) for g in np.geomspace(1.0, 2.0, 13)[:-1]]
     tau = np.linspace(0.0, 1.0, limits.samples)
 
-    def kinematic(Tc: float) -> bool:
-        _, V, A = Move(0.0, Tc, quintic(p0, v0, a0, goal, Tc), goal).sample(tau * Tc)
+    def path(Tc: float):
+        return Move(0.0, Tc, quintic(p0, v0, a0, goal, Tc), goal).sample(tau * Tc)
+
+    def kinematic(Tc: float, V=None, A=None) -> bool:
+        if V is None:
+            _, V, A = path(Tc)
         return bool(np.linalg.norm(V, axis=1).max() <= 0.995 * limits.max_velocity and
                     np.linalg.norm(A, axis=1).max() <= 0.995 * limits.max_acceleration)
 
     def admissible(Tc: float) -> bool:
-        P, V, A = Move(0.0, Tc, quintic(p0, v0, a0, goal, Tc), goal).sample(tau * Tc)
-        if not kinematic(Tc) or not mech.footprint.contains(P).all():
+        P, V, A = path(Tc)
+        if not kinematic(Tc, V, A) or not mech.footprint.contains(P).all():
             return False
         d = mech.dynamics(P, V, A)
         return bool(np.all(d.tensions >= limits.f_min) and np.all(d.spring_forces >= 0))
