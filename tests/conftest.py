@@ -21,18 +21,40 @@ def rng() -> np.random.Generator:
 
 
 @pytest.fixture
-def ros_context():
-    """``ros_context(domain_id)`` -> an initialised rclpy Context of its own (domain ids 60..79
-    belong to the msgs and bag tests), shut down after the test."""
+def lease_domain():
+    """``lease_domain()`` -> a ROS domain id leased host-wide for this test (``DomainLease``), so
+    test runs in parallel (other checkouts, CI) never share one; released at teardown."""
+    from cableloop_ros.suite import DomainLease
+
+    leases = []
+
+    def make() -> int:
+        leases.append(DomainLease())
+        return leases[-1].domain_id
+
+    yield make
+    for lease in leases:
+        lease.release()
+
+
+@pytest.fixture
+def domain_id(lease_domain) -> int:
+    """One leased ROS domain id for the test."""
+    return lease_domain()
+
+
+@pytest.fixture
+def ros_context(lease_domain):
+    """``ros_context()`` -> an initialised rclpy Context of its own on a leased domain id, shut
+    down after the test."""
     import rclpy
     from rclpy.context import Context
 
     contexts = []
 
-    def make(domain_id: int) -> Context:
-        assert 60 <= domain_id <= 79
+    def make() -> Context:
         context = Context()
-        rclpy.init(context=context, domain_id=domain_id)
+        rclpy.init(context=context, domain_id=lease_domain())
         contexts.append(context)
         return context
 

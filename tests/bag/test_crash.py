@@ -25,7 +25,7 @@ CHILD = textwrap.dedent("""
     from msgs_py.convert import joint_state
 
     context = Context()
-    rclpy.init(context=context, domain_id=64)
+    rclpy.init(context=context, domain_id=int(sys.argv[2]))
     recorder = Recorder(sys.argv[1], "killed", {"mechanism": "planar_symmetric"},
                         context=context, topics=[T.JOINT_STATES])
     talker = Node("killed_talker", context=context)
@@ -47,8 +47,8 @@ CHILD = textwrap.dedent("""
 """)
 
 
-def test_sigkill_leaves_a_readable_flagged_repairable_bag(tmp_path):
-    with subprocess.Popen([sys.executable, "-c", CHILD, str(tmp_path)],
+def test_sigkill_leaves_a_readable_flagged_repairable_bag(tmp_path, domain_id):
+    with subprocess.Popen([sys.executable, "-c", CHILD, str(tmp_path), str(domain_id)],
                           stdout=subprocess.PIPE, text=True) as child:
         try:
             for line in child.stdout:

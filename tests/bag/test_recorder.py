@@ -23,7 +23,7 @@ def spin_until(executor, predicate, timeout=20.0):
 
 
 def test_recorder_records_what_was_published(ros_context, tmp_path):
-    context = ros_context(62)
+    context = ros_context()
     recorder = Recorder(tmp_path, "rec", {"mechanism": "planar_symmetric",
                                           "parameters": {"rate_hz": 250}}, context=context)
     talker = Node("talker", context=context)
@@ -72,7 +72,7 @@ def test_recorder_records_what_was_published(ros_context, tmp_path):
 
 
 def test_recorder_stores_offered_qos_and_run_metadata(ros_context, tmp_path):
-    context = ros_context(63)
+    context = ros_context()
     recorder = Recorder(tmp_path, "qos", {"mechanism": "planar_nonsymmetric",
                                           "mechanism_config": {"half_side": 0.25}},
                         context=context, topics=[T.CLOCK, T.GOAL])

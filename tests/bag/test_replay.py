@@ -61,7 +61,7 @@ def spin_until(executor, predicate, timeout=20.0):
 
 def test_stepwise_replay_publishes_exactly_what_is_due(ros_context, timed_bag):
     path, timeline = timed_bag
-    context = ros_context(65)
+    context = ros_context()
     node = Node("replayer", context=context)
     replayer = Replayer(node, path, topics=[JOINT, EE], remaps={JOINT: REMAPPED},
                         publish_clock=True)
@@ -92,7 +92,7 @@ def test_stepwise_replay_publishes_exactly_what_is_due(ros_context, timed_bag):
 
 def test_rate_offset_and_loop(ros_context, timed_bag, monkeypatch):
     path, timeline = timed_bag
-    context = ros_context(66)
+    context = ros_context()
     node = Node("replayer_rate", context=context)
     now = [100.0]
     monkeypatch.setattr(replay_module.time, "monotonic", lambda: now[0])
@@ -118,7 +118,7 @@ def test_rate_offset_and_loop(ros_context, timed_bag, monkeypatch):
 
 def test_real_time_replay_reproduces_the_messages(ros_context, timed_bag):
     path, timeline = timed_bag
-    context = ros_context(67)
+    context = ros_context()
     node = Node("replayer_rt", context=context)
     replayer = Replayer(node, path, rate=5.0, topics=[JOINT, EE])
     listener = Listener(context, {JOINT: T.JOINT_STATES, EE: T.EE_POSITION})
@@ -139,8 +139,8 @@ def test_cli_replay(ros_context, timed_bag, monkeypatch, capsys):
 
     from cableloop_ros.bag.cli import register_cli
     path, timeline = timed_bag
-    monkeypatch.setenv("ROS_DOMAIN_ID", "68")
-    context = ros_context(68)
+    context = ros_context()
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(context.get_domain_id()))
     listener = Listener(context, {REMAPPED: T.JOINT_STATES})
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(listener.node)
@@ -166,7 +166,7 @@ def test_cli_replay(ros_context, timed_bag, monkeypatch, capsys):
 
 def test_bad_replay_options(ros_context, timed_bag):
     path, _ = timed_bag
-    node = Node("replayer_bad", context=ros_context(69))
+    node = Node("replayer_bad", context=ros_context())
     with pytest.raises(BagError, match="/nope"):
         Replayer(node, path, topics=["/nope"])
     with pytest.raises(BagError, match="/nope"):

@@ -25,11 +25,11 @@ def cli(*args: str, timeout: float = 240, **kw) -> subprocess.CompletedProcess:
     return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout, **kw)
 
 
-def test_run_prints_a_summary_writes_a_figure_and_records_a_bag(tmp_path):
+def test_run_prints_a_summary_writes_a_figure_and_records_a_bag(tmp_path, domain_id):
     goals = tmp_path / "goals.csv"
     goals.write_text("t,x,y\n0.1,0.1,0.05\n1.5,-0.05,0.1\n")
     out = cli("run", "--fast", "--goals", str(goals), "--duration", "3", "--bag", str(tmp_path), "--run-id", "r1",
-              "--domain-id", "41")
+              "--domain-id", str(domain_id))
     assert out.returncode == 0, out.stderr
     for words in ("tracking error", "lowest tension", "slack events        0", "bag"):
         assert words in out.stdout
@@ -50,21 +50,21 @@ def test_run_prints_a_summary_writes_a_figure_and_records_a_bag(tmp_path):
     assert rms < 2.0
 
 
-def test_run_rejects_a_bad_goal_file_and_mechanism_cleanly(tmp_path):
+def test_run_rejects_a_bad_goal_file_and_mechanism_cleanly(tmp_path, domain_id):
     bad = tmp_path / "bad.csv"
     bad.write_text("t,x,y\n0.1,nan,0.0\n")
-    out = cli("run", "--fast", "--goals", str(bad), "--no-bag", "--domain-id", "42")
+    out = cli("run", "--fast", "--goals", str(bad), "--no-bag", "--domain-id", str(domain_id))
     assert out.returncode == 1 and "finite" in out.stderr and "Traceback" not in out.stderr
-    out = cli("run", "--mechanism", "no_such_robot", "--no-bag", "--domain-id", "42")
+    out = cli("run", "--mechanism", "no_such_robot", "--no-bag", "--domain-id", str(domain_id))
     assert out.returncode == 1 and "unknown mechanism 'no_such_robot'" in out.stderr and "Traceback" not in out.stderr
-    out = cli("run", "--set", "preload=-3", "--no-bag", "--domain-id", "42")
+    out = cli("run", "--set", "preload=-3", "--no-bag", "--domain-id", str(domain_id))
     assert out.returncode == 1 and "springs.preload" in out.stderr
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_shuts_run_down_cleanly_and_closes_the_bag(tmp_path, sig):
+def test_a_signal_shuts_run_down_cleanly_and_closes_the_bag(tmp_path, sig, domain_id):
     proc = subprocess.Popen([*CLI, "run", "--goals", "circle", "--duration", "120", "--bag", str(tmp_path),
-                             "--run-id", "sig", "--domain-id", str(43 + (sig == signal.SIGINT))],
+                             "--run-id", "sig", "--domain-id", str(domain_id)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     bag = tmp_path / "sig"
     deadline = time.monotonic() + 60
@@ -80,10 +80,10 @@ def test_a_signal_shuts_run_down_cleanly_and_closes_the_bag(tmp_path, sig):
     assert {t.name: t.message_count for t in info.topics}[topics.CABLE_TENSIONS.name] > 300
 
 
-def test_sigkill_of_the_suite_still_leaves_a_closed_bag(tmp_path):
+def test_sigkill_of_the_suite_still_leaves_a_closed_bag(tmp_path, domain_id):
     """The recorder is its own process: when the suite dies it finishes the bag."""
     proc = subprocess.Popen([*CLI, "run", "--goals", "circle", "--duration", "120", "--bag", str(tmp_path),
-                             "--run-id", "kill", "--domain-id", "45"], stdout=subprocess.DEVNULL,
+                             "--run-id", "kill", "--domain-id", str(domain_id)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     bag = tmp_path / "kill"
     deadline = time.monotonic() + 60
@@ -101,22 +101,22 @@ def test_sigkill_of_the_suite_still_leaves_a_closed_bag(tmp_path):
     assert n > 300
 
 
-def test_goal_command_reaches_a_running_suite(cableloop_suite_factory):
-    h = cableloop_suite_factory(mode="realtime", domain_id=46)
-    out = cli("goal", "0.1", "-0.05", "--domain-id", "46", timeout=60)
+def test_goal_command_reaches_a_running_suite(cableloop_suite_factory, lease_domain):
+    h = cableloop_suite_factory(mode="realtime")
+    out = cli("goal", "0.1", "-0.05", "--domain-id", str(h.suite.domain_id), timeout=60)
     assert out.returncode == 0, out.stderr
     assert "OK: following goal (0.1, -0.05)" in out.stdout
     h.wait_until(lambda: np.allclose(h.target(), [0.1, -0.05], atol=1e-9), timeout=20.0, what="the goal")
-    out = cli("goal", "0.4", "0.0", "--domain-id", "46", timeout=60)  # outside the footprint
+    out = cli("goal", "0.4", "0.0", "--domain-id", str(h.suite.domain_id), timeout=60)  # outside the footprint
     assert out.returncode == 1 and "WARN" in out.stdout and "outside the footprint" in out.stdout
-    out = cli("goal", "0.1", "-0.05", "--domain-id", "47", "--wait", "1", timeout=60)
+    out = cli("goal", "0.1", "-0.05", "--domain-id", str(lease_domain()), "--wait", "1", timeout=60)
     assert out.returncode == 1 and "no kinematics node" in out.stderr
 
 
 def test_teleop_in_a_terminal_publishes_twists_from_keys(cableloop_suite_factory):
-    h = cableloop_suite_factory(mode="realtime", domain_id=48)
+    h = cableloop_suite_factory(mode="realtime")
     master, slave = pty.openpty()
-    proc = subprocess.Popen([*CLI, "teleop", "--attach", "--domain-id", "48", "--speed", "0.04"],
+    proc = subprocess.Popen([*CLI, "teleop", "--attach", "--domain-id", str(h.suite.domain_id), "--speed", "0.04"],
                             stdin=slave, stdout=slave, stderr=slave, close_fds=True)
     os.close(slave)
     output = b""

@@ -56,14 +56,14 @@ def test_a_bad_parameter_file_is_a_clear_error(tmp_path, text, words):
         assert word in str(err.value)
 
 
-def test_run_with_a_missing_parameter_file_fails_cleanly(tmp_path):
+def test_run_with_a_missing_parameter_file_fails_cleanly(tmp_path, domain_id):
     out = subprocess.run([sys.executable, "-m", "cableloop_ros.cli", "run", "--params", str(tmp_path / "no.yaml"),
-                          "--no-bag", "--domain-id", "49"], capture_output=True, text=True, timeout=120)
+                          "--no-bag", "--domain-id", str(domain_id)], capture_output=True, text=True, timeout=120)
     assert out.returncode == 1 and "does not exist" in out.stderr and "Traceback" not in out.stderr
 
 
-def test_each_node_runs_as_its_own_process(tmp_path):
-    env = {**os.environ, "ROS_DOMAIN_ID": "50", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+def test_each_node_runs_as_its_own_process(tmp_path, domain_id):
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     procs, logs = [], []
     try:
         for module, extra in (("driver_node", []), ("kinematics_node", ["-p", "use_sim_time:=true"]),
@@ -75,7 +75,7 @@ def test_each_node_runs_as_its_own_process(tmp_path):
         time.sleep(4.0)
         assert all(p.poll() is None for p in procs), [(tmp_path / f"{m}.log").read_text() for m in
                                                       ("driver_node", "kinematics_node", "monitor_node")]
-        out = subprocess.run([sys.executable, "-m", "cableloop_ros.cli", "goal", "0.05", "0.02", "--domain-id", "50",
+        out = subprocess.run([sys.executable, "-m", "cableloop_ros.cli", "goal", "0.05", "0.02", "--domain-id", str(domain_id),
                               "--wait", "15"], capture_output=True, text=True, timeout=120, env=env)
         assert out.returncode == 0 and "OK: following goal" in out.stdout, out.stdout + out.stderr
     finally:
@@ -116,12 +116,12 @@ run_single_node(Stuck, [sys.argv[0]])
 
 
 @pytest.mark.parametrize("second, code", [(signal.SIGTERM, -signal.SIGTERM), (signal.SIGINT, 0)])
-def test_a_second_signal_stops_a_node_stuck_in_a_callback(tmp_path, second, code):
+def test_a_second_signal_stops_a_node_stuck_in_a_callback(tmp_path, second, code, domain_id):
     """The first signal asks the spin loop to stop, which a callback that never returns would
     ignore; the second one acts at once (SIGTERM: the default action; SIGINT: KeyboardInterrupt)."""
     script = tmp_path / "stuck.py"
     script.write_text(STUCK_NODE)
-    env = {**os.environ, "ROS_DOMAIN_ID": "51", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain_id), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     proc = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
     try:

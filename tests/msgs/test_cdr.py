@@ -44,7 +44,7 @@ def test_serialize_decodes_back_with_rclpy_and_rosbags(message):
 
 
 def test_sizes_equal_what_the_middleware_sends(ros_context):
-    context = ros_context(61)
+    context = ros_context()
     node = Node("cdr_sizes", context=context)
     received = {}
     publishers = []

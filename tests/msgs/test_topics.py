@@ -86,7 +86,7 @@ def test_clock_qos_is_what_rclpy_time_source_subscribes_with(ros_context):
 
     from msgs_py.convert import time_msg
 
-    context = ros_context(60)
+    context = ros_context()
     listener = Node("sim_time_listener", context=context,
                     parameter_overrides=[Parameter("use_sim_time", value=True)])
     talker = Node("clock_talker", context=context)
