@@ -12,9 +12,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml .ci/venv.sh
+$(STAMP): pyproject.toml constraints.txt .ci/venv.sh
 	@sh .ci/venv.sh "$(PYTHON)" "$(VENV)"
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test]'
 	@touch $@
 
 demo: $(STAMP)

@@ -7,46 +7,37 @@
     cableloop replay BAG ... | bag info BAG | bag export BAG --csv DIR
     cableloop sim export-xml --mechanism NAME
     cableloop analyze ... | report | design ...
+    cableloop config list | config show NAME          the shipped configs
+    cableloop --version
+
+Exit codes: 0 done, 1 failed, 2 a wrong command line, 128 + N stopped by signal N (see cli_common).
 """
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
-from pathlib import Path
 from typing import Sequence
 
-from cableloop_sim import DEFAULT_MECHANISM, CableloopError, available_mechanisms
+from cableloop_sim import CableloopError, __version__
 from cableloop_sim.config import parse_overrides
 
-
-def _domain(args: argparse.Namespace) -> int:
-    if getattr(args, "domain_id", None) is not None:
-        return int(args.domain_id)
-    return int(os.environ.get("ROS_DOMAIN_ID", "0"))
-
-
-def add_suite_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--mechanism", default=None,
-                   help=f"mechanism name ({', '.join(available_mechanisms())}) or YAML path "
-                        f"(default: the parameter file's, else {DEFAULT_MECHANISM})")
-    p.add_argument("--params", help="ROS parameter file (default config/params/suite.yaml)")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="mechanism override, e.g. --set preload=30 (repeatable)")
-    p.add_argument("--domain-id", type=int, help="ROS domain id (default $ROS_DOMAIN_ID or 0)")
-    p.add_argument("--bag", default="bags", help="directory for the recorded bag (default bags/)")
-    p.add_argument("--no-bag", action="store_true", help="do not record")
-    p.add_argument("--run-id", help="name of the bag directory (default run_<date>-<time>)")
-
-
-def default_params_file() -> str | None:
-    from cableloop_sim.config import CONFIG_DIR
-    path = CONFIG_DIR / "params" / "suite.yaml"
-    return str(path) if path.is_file() else None
+from .cli_common import (USAGE_EXIT, Parser, UsageError, add_domain_option, add_suite_options,
+                         check_bag_target, check_figure_path, default_params_file, domain_id,
+                         positive_seconds)
 
 
 # ----------------------------------------------------------------------------- run
+def check_run_arguments(args: argparse.Namespace) -> None:
+    """Everything about the command line that can be wrong, checked before anything starts."""
+    if not args.no_bag:
+        check_bag_target(args.bag, args.run_id)
+    elif args.run_id is not None:
+        raise UsageError("--run-id names the bag: it cannot go with --no-bag")
+    if args.figure is not None:
+        check_figure_path(args.figure)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from . import goals as goal_sources
     from .feeder import GoalFeeder
@@ -54,18 +45,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .suite import Suite, SuiteConfig, install_signal_handlers
     from .summary import RunData, summarise, write_figure
 
+    check_run_arguments(args)
     mode = "lockstep" if args.fast else "realtime"
     nodes = ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
     params = args.params or default_params_file()
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
-                              params_file=params, mode=mode, domain_id=_domain(args), bag_dir=args.bag,
+                              params_file=params, mode=mode, domain_id=domain_id(args), bag_dir=args.bag,
                               run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)}))
     mech = suite.mech
-    suite.start()
+    source = goal_sources.make_source(mech, args.goals, 0.0) if _reads_file(args.goals) else None
+    install_signal_handlers(suite)  # before start: a signal while starting still ends in a summary
+    _start(suite)
     try:
         kin = suite["kinematics"]
         speed = 0.6 * kin.limits.max_velocity
-        source = goal_sources.make_source(mech, args.goals, speed)
+        source = source or goal_sources.make_source(mech, args.goals, speed)
         feeder = GoalFeeder(source, mech.dof, timer=(mode != "lockstep"), context=suite.context)
         from .probe import SUMMARY
         probe = Probe(context=suite.context, watch=SUMMARY)
@@ -74,7 +68,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         duration = args.duration if args.duration is not None else (feeder.end_s + 2.0 if feeder.end_s else 10.0)
         print(f"cableloop run: {mech.name}, goals {args.goals}, {duration:.1f} s of simulation, mode {mode}, "
               f"domain {suite.domain_id}" + ("" if args.no_bag else f", recording to {suite.bag_path}"), flush=True)
-        install_signal_handlers(suite)
         if mode == "lockstep":
             suite.before_cycle(feeder.hook(suite))
             t_end = duration
@@ -87,8 +80,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         statuses = {name: probe.status(name)[0] for name in sorted(probe.statuses) if name.startswith("cableloop_monitor")}
         data = RunData.from_probe(probe, mech)
         summary = summarise(data, mech, threshold, statuses)
-        figure = args.figure or str(suite.bag_path / "summary.png" if suite.bag_path else Path(args.bag) / "run_summary.png")
-        summary.figure = write_figure(data, mech, threshold, figure, f"{mech.name}: goals {args.goals}")
+        # The figure goes in the bag directory, or where --figure says; --no-bag writes no file.
+        figure = args.figure or (None if suite.bag_path is None else str(suite.bag_path / "summary.png"))
+        if figure is not None:
+            summary.figure = write_figure(data, mech, threshold, figure, f"{mech.name}: goals {args.goals}")
         bag = suite.bag_path
     finally:
         suite.stop()
@@ -96,7 +91,28 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(summary.text())
     if bag is not None:
         print(f"open it:   cableloop bag info {bag}\nreplay it: cableloop replay {bag}")
-    return 0
+    return _signal_exit(suite)
+
+
+def _reads_file(goals: str) -> bool:
+    """A goal file is read before the suite starts, so that a bad one costs no start-up."""
+    return goals.endswith(".csv")
+
+
+def _start(suite) -> None:
+    """Start the suite; the recorder's one-line reason if it cannot start."""
+    try:
+        suite.start()
+    except RuntimeError as exc:
+        if isinstance(exc, CableloopError):
+            raise
+        raise CableloopError(str(exc)) from None
+
+
+def _signal_exit(suite) -> int:
+    """0, or 128 + N when signal N stopped the run (130 Ctrl-C, 143 SIGTERM), as shells report."""
+    signum = getattr(suite, "stop_signal", None)
+    return 0 if signum is None else 128 + int(signum)
 
 
 # ----------------------------------------------------------------------------- goal
@@ -113,7 +129,8 @@ def cmd_goal(args: argparse.Namespace) -> int:
     from msgs_py.diagnostics import level_name
     coords = [args.x, args.y] + ([] if args.z is None else [args.z])
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=_domain(args), signal_handler_options=SignalHandlerOptions.NO)
+    domain = domain_id(args)
+    rclpy.init(context=ctx, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = rclpy.create_node("cableloop_goal_cli", context=ctx)
         executor = SingleThreadedExecutor(context=ctx)
@@ -130,7 +147,7 @@ def cmd_goal(args: argparse.Namespace) -> int:
         while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         if pub.get_subscription_count() == 0:
-            print(f"cableloop goal: no kinematics node listening on {topics.GOAL.name} in domain {_domain(args)}",
+            print(f"cableloop goal: no kinematics node listening on {topics.GOAL.name} in domain {domain}",
                   file=sys.stderr)
             return 1
         executor.spin_once(timeout_sec=0.2)  # let the diagnostics subscription match too
@@ -157,27 +174,30 @@ def cmd_teleop(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="cableloop", description="cable-loop-driven parallel mechanisms: "
-                                     "ROS 2 suite, MuJoCo simulator and thesis analyses")
+    parser = Parser(prog="cableloop", description="cable-loop-driven parallel mechanisms: "
+                    "ROS 2 suite, MuJoCo simulator and thesis analyses")
+    parser.add_argument("--version", action="version", version=f"cableloop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="the main job: drive the simulated robot through goals, record, summarise")
     add_suite_options(run)
     run.add_argument("--goals", default="circle",
                      help="circle | square | FILE.csv | none (teleop only) | BAG (replay a run's inputs)")
-    run.add_argument("--duration", type=float, help="simulated seconds (default: the goal schedule + 2 s)")
+    run.add_argument("--duration", type=positive_seconds, metavar="S",
+                     help="simulated seconds, > 0 (default: the goal schedule + 2 s)")
     speed = run.add_mutually_exclusive_group()
     speed.add_argument("--real-time", action="store_true", help="pace the simulation to the wall clock (default)")
     speed.add_argument("--fast", action="store_true", help="lock-step, as fast as possible, reproducible")
-    run.add_argument("--figure", help="summary figure path (default: inside the bag directory)")
+    run.add_argument("--figure", help="summary figure path (default: summary.png in the bag directory; "
+                                      "with --no-bag, no figure unless given)")
     run.set_defaults(func=cmd_run)
 
     goal = sub.add_parser("goal", help="publish one goal to a running suite")
     goal.add_argument("x", type=float)
     goal.add_argument("y", type=float)
     goal.add_argument("z", type=float, nargs="?")
-    goal.add_argument("--domain-id", type=int)
-    goal.add_argument("--wait", type=float, default=3.0, help="seconds to wait for the kinematics node")
+    add_domain_option(goal)
+    goal.add_argument("--wait", type=positive_seconds, default=3.0, help="seconds to wait for the kinematics node")
     goal.set_defaults(func=cmd_goal)
 
     tel = sub.add_parser("teleop", help="keyboard teleoperation (publishes /cableloop/goal_twist)")
@@ -188,7 +208,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     import importlib
     import importlib.util
-    for module in ("cableloop_ros.bag.cli", "cableloop_ros.sim_cli", "cableloop_ros.analysis_cli"):
+    for module in ("cableloop_ros.config_cli", "cableloop_ros.bag.cli", "cableloop_ros.sim_cli",
+                   "cableloop_ros.analysis_cli"):
         if importlib.util.find_spec(module) is not None:  # each area adds its own subcommands
             importlib.import_module(module).register_cli(sub)
     return parser
@@ -199,6 +220,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
+    except UsageError as exc:
+        print(f"cableloop {args.command}: error: {exc}", file=sys.stderr)
+        return USAGE_EXIT
     except CableloopError as exc:
         print(f"cableloop {args.command}: error: {exc}", file=sys.stderr)
         return 1

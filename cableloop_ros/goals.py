@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import csv
+import io
+import re
 from pathlib import Path
 
 import numpy as np
@@ -83,32 +85,59 @@ def square(mech: Mechanism, speed: float, fraction: float = 0.6, dwell: float = 
     return out
 
 
+#: Column names of a goal file, in the order the rows give them when there is no header.
+CSV_COLUMNS = ("t", "x", "y", "z")
+
+
 def from_csv(mech: Mechanism, path: str | Path) -> list[tuple[float, np.ndarray]]:
-    """Rows ``t, x, y[, z]`` (seconds, metres); a header row and ``#`` comments are allowed."""
+    """Rows ``t, x, y[, z]`` (seconds, metres), UTF-8; ``#`` comments are allowed. A first row
+    that names the columns (``t, x, y[, z]`` in any order, optionally with a unit: ``t [s]``)
+    sets their order; a first row that is not numbers and does not name them is refused."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"goal file {str(path)!r} does not exist")
-    out, header_seen = [], False
-    with path.open(newline="") as fh:
-        for lineno, row in enumerate(csv.reader(fh), start=1):
-            if not row or row[0].strip().startswith("#"):
+    expected = CSV_COLUMNS[: 1 + mech.dof]
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start}); "
+                         "save the goal file as UTF-8 CSV") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
+    out: list[tuple[float, np.ndarray]] = []
+    order: list[int] | None = None  # column index of t, x, y[, z] (None: that order)
+    header_seen = False
+    for lineno, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+        if not row or not "".join(row).strip() or row[0].strip().startswith("#"):
+            continue
+        try:
+            values = [float(v) for v in row]
+        except ValueError:
+            if not out and not header_seen:
+                header_seen = True
+                order = _header_order(row, expected, f"{path}:{lineno}")
                 continue
-            try:
-                values = [float(v) for v in row]
-            except ValueError:
-                if not out and not header_seen:
-                    header_seen = True  # the first non-comment row may be a header
-                    continue
-                raise InputError(f"{path}:{lineno}: expected numbers t, x, y[, z], got {row}") from None
-            if len(values) != 1 + mech.dof or not np.all(np.isfinite(values)):
-                raise InputError(f"{path}:{lineno}: expected {1 + mech.dof} finite numbers (t and a {mech.dof}-D goal), got {row}")
-            out.append((values[0], np.array(values[1:])))
+            raise InputError(f"{path}:{lineno}: expected numbers {', '.join(expected)}, got {row}") from None
+        if len(values) != len(expected) or not np.all(np.isfinite(values)):
+            raise InputError(f"{path}:{lineno}: expected {len(expected)} finite numbers (t and a {mech.dof}-D goal), got {row}")
+        if order is not None:
+            values = [values[i] for i in order]
+        out.append((values[0], np.array(values[1:])))
     if not out:
         raise InputError(f"{path}: no goals in the file")
     times = [t for t, _ in out]
     if any(b < a for a, b in zip(times, times[1:])):
         raise InputError(f"{path}: goal times must not decrease")
     return out
+
+
+def _header_order(row: list[str], expected: tuple[str, ...], where: str) -> list[int]:
+    """Index of each expected column in a header row; an InputError if it does not name them."""
+    names = [re.split(r"[\s\[(]", cell.strip(), maxsplit=1)[0].lower() for cell in row]
+    if sorted(names) != sorted(expected):
+        raise InputError(f"{where}: header {row} does not name the columns {', '.join(expected)} "
+                         "(any order; or give no header and rows in that order)")
+    return [names.index(name) for name in expected]
 
 
 def _xy(mech: Mechanism, x: float, y: float) -> np.ndarray:

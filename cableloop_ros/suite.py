@@ -391,8 +391,11 @@ class Suite:
 
 
 def install_signal_handlers(suite: Suite) -> None:
-    """SIGINT/SIGTERM stop the suite's spinning; :meth:`Suite.stop` then closes everything cleanly."""
+    """SIGINT/SIGTERM stop the suite's spinning; :meth:`Suite.stop` then closes everything cleanly.
+    The first signal is kept in ``suite.stop_signal`` (the CLI exits 128 + its number)."""
     def handler(signum: int, frame: Any) -> None:
+        if getattr(suite, "stop_signal", None) is None:
+            suite.stop_signal = signum
         suite.request_stop()
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)

@@ -48,19 +48,25 @@ class KeyMap:
 def run_teleop(args: argparse.Namespace) -> int:
     from cableloop_sim.config import parse_overrides
 
-    from .cli import _domain, default_params_file
+    from .cli_common import UsageError, check_bag_target, default_params_file, domain_id
     from .probe import Probe
     from .suite import Suite, SuiteConfig, install_signal_handlers
 
-    nodes = [] if args.attach else ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
+    record = not args.attach and not args.no_bag
+    if record:
+        check_bag_target(args.bag, args.run_id)
+    elif args.run_id is not None:
+        raise UsageError("--run-id names the bag: it needs a suite that records (not --attach or --no-bag)")
+    nodes = [] if args.attach else ["kinematics", "driver", "monitor"] + (["recorder"] if record else [])
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=args.params or default_params_file(), mode="realtime",
-                              domain_id=_domain(args), bag_dir=args.bag, metadata={"goal_source": "teleop"}))
+                              domain_id=domain_id(args), bag_dir=args.bag, run_id=args.run_id,
+                              metadata={"goal_source": "teleop"}))
     suite.start()
     probe = suite.add_node(Probe(context=suite.context))
     keys = KeyMap(suite.mech.dof, args.speed)
-    install_signal_handlers(suite)
     suite.spin_background()
+    install_signal_handlers(suite)
     tty = _RawTerminal() if sys.stdin.isatty() else None
     print(HELP, flush=True)
     try:
@@ -86,7 +92,8 @@ def run_teleop(args: argparse.Namespace) -> int:
         suite.stop()
         if bag is not None:
             print(f"recorded {bag}")
-    return 0
+    signum = getattr(suite, "stop_signal", None)
+    return 0 if signum is None else 128 + int(signum)
 
 
 def _read_key(timeout: float) -> str | None:

@@ -20,9 +20,9 @@ import yaml
 
 from .errors import ConfigError
 
-#: Where the shipped configs live (the repository's ``config/``; overridable for installs).
-CONFIG_DIR = Path(os.environ.get("CABLELOOP_CONFIG_DIR", Path(__file__).resolve().parent.parent / "config"))
-MECHANISM_DIR = CONFIG_DIR / "mechanisms"
+#: Where the shipped configs live: the repository's ``config/``, installed as the package
+#: ``cableloop_config`` (see :mod:`cableloop_sim.shipped`; ``$CABLELOOP_CONFIG_DIR`` overrides).
+from .shipped import CONFIG_DIR, MECHANISM_DIR, available_mechanisms
 
 
 @dataclass(frozen=True)
@@ -138,13 +138,6 @@ def resolve_path(name_or_path: str | os.PathLike[str]) -> Path:
     if not path.is_file():
         raise ConfigError(f"mechanism config file {text!r} does not exist")
     return path
-
-
-def available_mechanisms() -> list[str]:
-    """Names of the shipped mechanism configs."""
-    if not MECHANISM_DIR.is_dir():
-        return []
-    return sorted(p.stem for p in MECHANISM_DIR.glob("*.yaml"))
 
 
 class _Loader(yaml.SafeLoader):
