@@ -1,6 +1,9 @@
 # cableloop: two commands do everything (README quickstart).
 #   make demo   - create .venv if needed, install, run the main job on the default mechanism
-#   make test   - same set-up, then the whole test suite
+#   make test   - same set-up, then the whole test suite (including the wheel smoke test:
+#                 the built wheel installed into a fresh venv, used from outside the checkout)
+# Also: make test-lowest  - the whole suite on Python 3.10 with the lowest dependency versions
+#       make test-pythons - the wheel smoke test on every Python 3.10-3.13 found here
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -8,7 +11,7 @@ STAMP  := $(VENV)/.cableloop-installed
 export MUJOCO_GL ?= egl
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: demo test venv bench report clean
+.PHONY: demo test test-lowest test-pythons venv bench report clean
 
 venv: $(STAMP)
 
@@ -23,6 +26,17 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+LOWEST_PYTHON ?= $(shell sh .ci/find-python.sh 3.10)
+test-lowest:
+	@test -n "$(LOWEST_PYTHON)" || { echo "error: no python3.10 found (set LOWEST_PYTHON=...)" >&2; exit 1; }
+	@sh .ci/venv.sh "$(LOWEST_PYTHON)" .venv-lowest
+	.venv-lowest/bin/python -m pip install --quiet -c constraints-lowest.txt -e '.[test]'
+	.venv-lowest/bin/python -m pytest -q
+
+test-pythons: $(STAMP)
+	CABLELOOP_SMOKE_PYTHONS="$$(for v in 3.10 3.11 3.12 3.13; do sh .ci/find-python.sh $$v; done)" \
+	  $(BIN)/python -m pytest -q tests/packaging
+
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
@@ -30,4 +44,4 @@ report: $(STAMP)
 	$(BIN)/cableloop report
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) .venv-lowest build *.egg-info .pytest_cache

@@ -40,12 +40,10 @@ _RUN_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
 
 
 def software_version() -> str:
-    """The installed cableloop version."""
-    try:
-        return version("cableloop")
-    except PackageNotFoundError:
-        from cableloop_sim import __version__
-        return __version__
+    """The cableloop version: ``cableloop_sim.__version__``, the one source (pyproject reads it
+    too), so a bag records the version of the code that wrote it, even in a stale editable install."""
+    from cableloop_sim import __version__
+    return __version__
 
 
 def library_string() -> str:
