@@ -15,6 +15,17 @@ settings.register_profile("cableloop", deadline=None, max_examples=60, derandomi
 settings.load_profile("cableloop")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _work_in_a_temporary_directory(tmp_path_factory):
+    """The tests run in a temporary working directory, not the checkout: MuJoCo writes its
+    MUJOCO_LOG.TXT in the working directory on a warning, and a command that writes relative
+    paths (bags/, report/) must not leave files in the repository either."""
+    before = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))
+    yield
+    os.chdir(before)
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)

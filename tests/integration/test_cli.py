@@ -73,8 +73,11 @@ def test_a_signal_shuts_run_down_cleanly_and_closes_the_bag(tmp_path, sig, domai
     time.sleep(3.0)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 0, err
+    # stopped before its duration: 128 + N as shells report it (130 Ctrl-C, 143 SIGTERM), no traceback
+    assert proc.returncode == 128 + sig, err
+    assert "Traceback" not in err
     assert "tracking error" in out  # the summary is still printed
+    assert (bag / "summary.png").is_file()
     info = bag_info(bag)
     assert not info.cut_short, info.problems
     assert {t.name: t.message_count for t in info.topics}[topics.CABLE_TENSIONS.name] > 300

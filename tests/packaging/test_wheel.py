@@ -16,6 +16,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import time
 import zipfile
 from pathlib import Path
 
@@ -139,6 +140,8 @@ def _source_modules() -> set[str]:
 @pytest.mark.parametrize("python", _pythons())
 def test_the_wheel_works_outside_the_checkout(wheel, python, tmp_path, domain_id):
     path, _ = wheel
+    phases: list[tuple[str, float]] = []
+    t0 = time.monotonic()
     venv = tmp_path / "venv"
     made = _run([python, "-m", "venv", "--without-pip", venv], timeout=120)
     assert made.returncode == 0, made.stderr
@@ -147,6 +150,7 @@ def test_the_wheel_works_outside_the_checkout(wheel, python, tmp_path, domain_id
     inst = _run([sys.executable, "-m", "pip", "--python", vpy, "install", "--quiet", "--no-compile",
                  "-c", CONSTRAINTS, f"{path}[test]"], timeout=1200)
     assert inst.returncode == 0, (inst.stdout + inst.stderr)[-3000:]
+    phases.append(("venv + install", time.monotonic() - t0))
 
     work = tmp_path / "elsewhere"
     work.mkdir()
@@ -155,7 +159,10 @@ def test_the_wheel_works_outside_the_checkout(wheel, python, tmp_path, domain_id
     cableloop = venv / "bin" / "cableloop"
 
     def run(*cmd, cwd=work, timeout=300):
-        return _run(list(cmd), cwd=cwd, env=env, timeout=timeout)
+        t0 = time.monotonic()
+        done = _run(list(cmd), cwd=cwd, env=env, timeout=timeout)
+        phases.append((" ".join(str(c) for c in cmd[1:4])[:40], time.monotonic() - t0))
+        return done
 
     checks = run(vpy, "-c", CHECKS, ROOT)
     assert checks.returncode == 0, checks.stderr[-3000:]
@@ -199,3 +206,4 @@ def test_the_wheel_works_outside_the_checkout(wheel, python, tmp_path, domain_id
     # python -m from the checkout, with the wheel installed too: the checkout's code and configs
     here = run(vpy, "-c", "from cableloop_sim import shipped; print(shipped.CONFIG_DIR)", cwd=ROOT)
     assert here.returncode == 0 and Path(here.stdout.strip()) == ROOT / "config"
+    print("wheel smoke test phases (s): " + ", ".join(f"{name}: {s:.1f}" for name, s in phases))
