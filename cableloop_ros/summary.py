@@ -32,6 +32,8 @@ class RunData:
         def series(topic: str, get):
             msgs = probe.messages(topic)
             t = np.array([time_ns(m.header.stamp) * 1e-9 for m in msgs])
+            if not msgs:  # e.g. a run stopped by a signal while starting
+                return t, np.zeros((0, 0))
             return t, np.array([get(m) for m in msgs]).reshape(len(msgs), -1)
         dof = mech.dof
         pt = lambda m: [m.point.x, m.point.y, m.point.z][:dof]  # noqa: E731

@@ -191,3 +191,33 @@ def test_mujoco_log_goes_to_a_temporary_directory_not_the_checkout():
     assert ROOT not in Path.cwd().resolve().parents and Path.cwd().resolve() != ROOT
     stray = ROOT / "MUJOCO_LOG.TXT"
     assert not stray.exists() or os.path.getmtime(stray) < start
+
+
+def test_a_signal_while_the_suite_starts_still_ends_in_a_summary(tmp_path, domain_id):
+    """SIGTERM as soon as the recorder opened the bag (the nodes are still being created):
+    the run stops cleanly, prints its (empty) summary and exits 143."""
+    proc = subprocess.Popen([*CLI, "run", "--goals", "circle", "--duration", "120", "--bag", str(tmp_path),
+                             "--run-id", "early", "--domain-id", str(domain_id)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "early" / "metadata.yaml").exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err and "tracking error" in out
+
+
+def test_the_summary_of_a_run_with_no_messages():
+    from cableloop_ros.summary import RunData, summarise
+    from cableloop_sim import load_mechanism
+
+    class NoMessages:
+        status_log: list = []
+
+        def messages(self, topic):
+            return []
+    mech = load_mechanism("planar_symmetric")
+    data = RunData.from_probe(NoMessages(), mech)
+    text = summarise(data, mech, 0.5, {}).text()
+    assert "duration (sim)      0.00 s" in text and "slack events        0" in text

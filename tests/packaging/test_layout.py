@@ -93,8 +93,11 @@ def test_ranges_hold_the_pinned_and_the_lowest_versions():
         assert name in pinned and req.specifier.contains(pinned[name]), (req, pinned.get(name))
         floor = [s.version for s in req.specifier if s.operator == ">="]
         assert floor and Version(floor[0]) == Version(lowest[name]), (req, lowest[name])
-    # the environment this test runs in was installed from constraints.txt
-    for name, version in pinned.items():
+    # make installs .venv from constraints.txt and .venv-lowest from constraints-lowest.txt
+    used = {(ROOT / ".venv").resolve(): pinned, (ROOT / ".venv-lowest").resolve(): lowest}.get(Path(sys.prefix).resolve())
+    if used is None:
+        return  # some other environment (e.g. the wheel smoke test's)
+    for name, version in used.items():
         try:
             installed = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
