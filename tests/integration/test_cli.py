@@ -67,9 +67,8 @@ def test_a_signal_shuts_run_down_cleanly_and_closes_the_bag(tmp_path, sig, domai
                              "--run-id", "sig", "--domain-id", str(domain_id)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     bag = tmp_path / "sig"
-    deadline = time.monotonic() + 60
-    while not (bag / "metadata.yaml").exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
+    banner = proc.stdout.readline()  # printed once the suite is running (however loaded the machine)
+    assert banner.startswith("cableloop run:"), banner
     time.sleep(3.0)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
@@ -86,15 +85,15 @@ def test_a_signal_shuts_run_down_cleanly_and_closes_the_bag(tmp_path, sig, domai
 def test_sigkill_of_the_suite_still_leaves_a_closed_bag(tmp_path, domain_id):
     """The recorder is its own process: when the suite dies it finishes the bag."""
     proc = subprocess.Popen([*CLI, "run", "--goals", "circle", "--duration", "120", "--bag", str(tmp_path),
-                             "--run-id", "kill", "--domain-id", str(domain_id)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+                             "--run-id", "kill", "--domain-id", str(domain_id)], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
     bag = tmp_path / "kill"
-    deadline = time.monotonic() + 60
-    while not (bag / "metadata.yaml").exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
+    banner = proc.stdout.readline()  # printed once the suite is running
+    assert banner.startswith("cableloop run:"), banner
     time.sleep(3.0)
     proc.kill()
     proc.wait(timeout=10)
+    proc.stdout.close()
     deadline = time.monotonic() + 30
     while bag_info(bag).cut_short and time.monotonic() < deadline:
         time.sleep(0.5)
