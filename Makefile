@@ -3,7 +3,7 @@
 #   make test   - same set-up, then the whole test suite (including the wheel smoke test:
 #                 the built wheel installed into a fresh venv, used from outside the checkout)
 # Also: make test-lowest  - the whole suite on Python 3.10 with the lowest dependency versions
-#       make test-pythons - the wheel smoke test on every Python 3.10-3.12 found here
+#       make test-pythons - the wheel smoke test on every Python 3.10-3.13 found here
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -34,7 +34,7 @@ test-lowest:
 	.venv-lowest/bin/python -m pytest -q
 
 test-pythons: $(STAMP)
-	CABLELOOP_SMOKE_PYTHONS="$$(for v in 3.10 3.11 3.12; do sh .ci/find-python.sh $$v; done)" \
+	CABLELOOP_SMOKE_PYTHONS="$$(for v in 3.10 3.11 3.12 3.13; do sh .ci/find-python.sh $$v; done)" \
 	  $(BIN)/python -m pytest -q tests/packaging
 
 bench: $(STAMP)

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Create a virtual environment with a working pip, on any Python 3.10-3.12, including Debian's
+# Create a virtual environment with a working pip, on any Python 3.10-3.13, including Debian's
 # python3 without the python3-venv package (no ensurepip): then pip is bootstrapped from PyPI.
 set -eu
 PY=${1:-python3}
@@ -7,11 +7,11 @@ VENV=${2:-.venv}
 if [ -x "$VENV/bin/python" ] && "$VENV/bin/python" -m pip --version >/dev/null 2>&1; then
   exit 0
 fi
-command -v "$PY" >/dev/null 2>&1 || { echo "error: $PY not found; install Python 3.10-3.12" >&2; exit 1; }
+command -v "$PY" >/dev/null 2>&1 || { echo "error: $PY not found; install Python 3.10-3.13" >&2; exit 1; }
 "$PY" - <<'PYEOF'
 import sys
-if not ((3, 10) <= sys.version_info[:2] <= (3, 12)):
-    sys.exit(f"error: cableloop needs Python 3.10 to 3.12 (ROS 2 Jazzy wheels; on 3.13 rclpy cannot load its type support), this is {sys.version.split()[0]}")
+if not ((3, 10) <= sys.version_info[:2] <= (3, 13)):
+    sys.exit(f"error: cableloop needs Python 3.10 to 3.13 (ROS 2 Jazzy wheels), this is {sys.version.split()[0]}")
 PYEOF
 if "$PY" -m venv "$VENV" 2>/dev/null; then
   :
