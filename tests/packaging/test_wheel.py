@@ -137,24 +137,42 @@ def _source_modules() -> set[str]:
     return names - {"cableloop_sim", "cableloop_ros", "msgs_py"}
 
 
+def foreign_env() -> dict[str, str]:
+    """This process's environment, fit for a *different* virtual environment's Python: without
+    PYTHONPATH and the config override, and without what the ROS wheels' bootstrapper
+    (``ros_wheels_bootstrapper.pth``) set when this interpreter started: its guard variable and
+    the ``LD_LIBRARY_PATH`` entries inside this venv. Inherited, they make the other venv skip its
+    own bootstrap and load *this* venv's ROS libraries (on Python 3.13 rclpy then cannot load its
+    type support: "Could not import 'rosidl_typesupport_c' for package 'rcl_interfaces'")."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONPATH", "CABLELOOP_CONFIG_DIR", "_ROS_WHEELS_BOOTSTRAP_COMPLETE")}
+    prefix = os.path.realpath(sys.prefix)
+    kept = [part for part in env.get("LD_LIBRARY_PATH", "").split(os.pathsep)
+            if part and not os.path.realpath(part).startswith(prefix)]
+    env.pop("LD_LIBRARY_PATH", None)
+    if kept:
+        env["LD_LIBRARY_PATH"] = os.pathsep.join(kept)
+    return env
+
+
 @pytest.mark.parametrize("python", _pythons())
 def test_the_wheel_works_outside_the_checkout(wheel, python, tmp_path, domain_id):
     path, _ = wheel
     phases: list[tuple[str, float]] = []
     t0 = time.monotonic()
     venv = tmp_path / "venv"
-    made = _run([python, "-m", "venv", "--without-pip", venv], timeout=120)
+    made = _run([python, "-m", "venv", "--without-pip", venv], timeout=120, env=foreign_env())
     assert made.returncode == 0, made.stderr
     vpy = venv / "bin" / "python"
     # pip of this environment installs into the new one (--python): no ensurepip, one pip cache.
     inst = _run([sys.executable, "-m", "pip", "--python", vpy, "install", "--quiet", "--no-compile",
-                 "-c", CONSTRAINTS, f"{path}[test]"], timeout=1200)
+                 "-c", CONSTRAINTS, f"{path}[test]"], timeout=1200, env=foreign_env())
     assert inst.returncode == 0, (inst.stdout + inst.stderr)[-3000:]
     phases.append(("venv + install", time.monotonic() - t0))
 
     work = tmp_path / "elsewhere"
     work.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "CABLELOOP_CONFIG_DIR")}
+    env = foreign_env()
     env.update(MUJOCO_GL="egl", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONDONTWRITEBYTECODE="1")
     cableloop = venv / "bin" / "cableloop"
 
