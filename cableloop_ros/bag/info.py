@@ -1,4 +1,4 @@
-"""``bag info``: what a bag holds, and whether its recording was cut short."""
+"""``bag info``: what a bag holds, whether its recording was cut short, whether it is damaged."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -6,26 +6,30 @@ from pathlib import Path
 from typing import Any
 
 from .metadata import RECORDING, RECOVERED, STATUS_KEY
-from .reader import BagLike, Contents, metadata_records, open_bag, scan, summary_contents
+from .reader import BagLike, Contents, Decoders, metadata_records, open_bag, scan
 from .writer import CABLELOOP_RECORD
 
 
 @dataclass(frozen=True)
 class TopicInfo:
-    """One recorded topic."""
+    """One recorded topic. ``installed``: its message type is installed here (else it is
+    decoded from the definition embedded in the bag, and cannot be replayed)."""
 
     name: str
     type: str
     message_count: int
     offered_qos_profiles: str
     type_hash: str
+    installed: bool = True
 
 
 @dataclass(frozen=True)
 class BagInfo:
     """A bag's contents. ``cut_short`` is true when the recording did not end with a clean
     close (``problems`` says how that shows); such a bag stays marked after repair
-    (``status == "recovered"``)."""
+    (``status == "recovered"``). ``damaged`` is true when bytes of it are unreadable
+    (``damage`` says which chunks and times); ``verified`` whether every chunk was read and
+    its CRC checked (``chunks_unverified`` of them carry no CRC, checked by decoding only)."""
 
     path: Path
     mcap_path: Path
@@ -39,6 +43,15 @@ class BagInfo:
     cut_short: bool
     problems: tuple[str, ...]
     library: str
+    files: tuple[Path, ...] = ()
+    metadata_version: int | None = None  # of metadata.yaml; None without one
+    verified: bool = False
+    chunks: int = 0
+    chunks_damaged: int = 0
+    chunks_unverified: int = 0
+    damaged: bool = False
+    damage: str | None = None  # "damaged: N of M chunks unreadable, messages from ..."
+    lost_messages: int | None = 0  # None: some were lost, how many is not known
 
     @property
     def end_ns(self) -> int:
@@ -49,13 +62,10 @@ class BagInfo:
 
 
 def _topics(contents: Contents) -> tuple[TopicInfo, ...]:
-    out = []
-    for channel in sorted(contents.channels.values(), key=lambda c: c.id):
-        out.append(TopicInfo(channel.topic, contents.schemas[channel.schema_id].name,
-                             contents.counts.get(channel.id, 0),
-                             channel.metadata.get("offered_qos_profiles", ""),
-                             channel.metadata.get("topic_type_hash", "")))
-    return tuple(out)
+    decoders = Decoders()
+    return tuple(TopicInfo(t.name, t.type, t.count, t.offered_qos_profiles, t.type_hash,
+                           decoders.installed(t.type))
+                 for t in contents.topics.values())
 
 
 def _disagreements(metadata: dict[str, Any], topics: tuple[TopicInfo, ...], total: int
@@ -63,58 +73,114 @@ def _disagreements(metadata: dict[str, Any], topics: tuple[TopicInfo, ...], tota
     problems = []
     if metadata.get("message_count") != total:
         problems.append(f"metadata.yaml counts {metadata.get('message_count')} messages, "
-                        f"the MCAP file holds {total}")
+                        f"the MCAP files hold {total}")
     listed = {t["topic_metadata"]["name"]: t.get("message_count")
               for t in metadata.get("topics_with_message_count") or []
               if isinstance(t, dict) and isinstance(t.get("topic_metadata"), dict)}
     for topic in topics:
         if listed.get(topic.name) != topic.message_count:
             problems.append(f"metadata.yaml counts {listed.get(topic.name)} messages on "
-                            f"{topic.name}, the MCAP file holds {topic.message_count}")
+                            f"{topic.name}, the MCAP files hold {topic.message_count}")
     return problems
 
 
-def bag_info(path: BagLike) -> BagInfo:
-    """Topics, types, counts, start, duration, mechanism and completeness of a bag."""
+def bag_info(path: BagLike, verify: bool = True) -> BagInfo:
+    """Topics, types, counts, start, duration, mechanism, completeness and integrity of a bag.
+
+    With ``verify`` (default) every chunk is read and its CRC checked, so damage is found;
+    without, files with a valid summary are described from it alone (fast, unverified)."""
     bag = open_bag(path)
-    summary = summary_contents(bag)
-    contents = summary or scan(bag)
+    contents = scan(bag, verify=verify)
+    report = contents.report
     topics = _topics(contents)
     total = sum(t.message_count for t in topics)
     custom = (bag.metadata or {}).get("custom_data") or {}
-    status = custom.get(STATUS_KEY)
-    problems = []
-    if not contents.state.complete:
-        problems.append(f"MCAP file {contents.state.problem or 'has no footer'}")
-    elif summary is None:  # the provisional end a recording leaves after each flush
-        problems.append("MCAP file has no summary: its recording never finished")
-    if status == RECORDING:
-        problems.append("metadata.yaml is the provisional one written while recording (it never finished)")
-    elif status == RECOVERED:
-        problems.append("recovered with rebuild-metadata after an interrupted recording")
-    if status != RECORDING:  # the provisional one lags the file, by design
-        problems += _disagreements(bag.metadata or {}, topics, total)
+    status = custom.get(STATUS_KEY) if isinstance(custom, dict) else None
     run = metadata_records(contents, CABLELOOP_RECORD)
+    problems = list(report.truncated)
+    cut_short = bool(report.truncated)
+    for file in report.files:
+        if file.summary_problem:
+            problems.append(f"{file.path.name}: {file.summary_problem} (read in file order)")
+        elif file.complete and not file.truncated and file.footer and not file.summary:
+            problems.append(f"{file.path.name} has no summary: its recording never finished")
+            cut_short = True
+    ours = bool(run) or (contents.header is not None
+                         and contents.header.library.startswith("cableloop"))
+    if bag.metadata is None and ours and not (bag.path / "metadata.yaml").is_file():
+        problems.append("metadata.yaml is missing; regenerate it with "
+                        f"`cableloop bag rebuild-metadata {bag.path}`")
+    if status == RECORDING:
+        problems.append("metadata.yaml is the provisional one written while recording "
+                        "(it never finished)")
+        cut_short = True
+    elif status == RECOVERED:
+        repair = custom.get("cableloop.repair")
+        problems.append(f"recovered with rebuild-metadata: {repair}" if repair else
+                        "recovered with rebuild-metadata after an interrupted recording")
+        cut_short = True
+    damage = report.describe_damage()
+    if damage:
+        problems.append(damage)
+    elif bag.metadata is not None and status != RECORDING:
+        # the provisional metadata lags the file by design; a damaged bag lacks what was lost
+        disagree = _disagreements(bag.metadata, topics, total)
+        problems += disagree
+        cut_short = cut_short or bool(disagree and status is not None)
     start = contents.start_ns or 0
+    version = (bag.metadata or {}).get("version")
     return BagInfo(bag.path, bag.mcap_path, topics, total, start, contents.end_ns - start,
-                   run.get("mechanism"), run, status, bool(problems), tuple(problems),
-                   contents.header.library if contents.header else "")
+                   run.get("mechanism"), run, status, cut_short, tuple(problems),
+                   contents.header.library if contents.header else "", bag.files,
+                   version if isinstance(version, int) else None, contents.verified,
+                   report.chunks, report.chunks_damaged, report.chunks_unverified,
+                   report.damaged, damage, report.lost)
+
+
+def _integrity(info: BagInfo) -> str:
+    if not info.verified:
+        return "not verified (summary only; run without --no-verify to check chunk CRCs)"
+    if info.damaged:
+        return info.damage or "damaged"
+    text = f"verified: {info.chunks} chunks read"
+    if info.chunks_unverified:
+        checked = info.chunks - info.chunks_unverified
+        text += (f", {checked} with CRC, {info.chunks_unverified} without a CRC "
+                 "(decoded, not checked)")
+    else:
+        text += ", CRCs match"
+    return text
 
 
 def format_info(info: BagInfo) -> str:
     """A ``ros2 bag info``-like text."""
+    sizes = sum(f.stat().st_size for f in info.files) if info.files else \
+        info.mcap_path.stat().st_size
+    if len(info.files) > 1:
+        files = f"{len(info.files)} files, {sizes} bytes"
+    else:
+        files = f"{info.mcap_path.name} ({sizes} bytes)"
+    status = info.status or ("cut short" if info.cut_short else "complete")
     lines = [
         f"Bag:               {info.path}",
-        f"File:              {info.mcap_path.name} ({info.mcap_path.stat().st_size} bytes)",
+        f"Files:             {files}",
+        *[f"  {f.name}" for f in info.files if len(info.files) > 1],
+        f"Metadata:          " + (f"metadata.yaml version {info.metadata_version}"
+                                  if info.metadata_version is not None
+                                  else "none (read from the MCAP file)"),
+        f"Written by:        {info.library or 'unknown'}",
         f"Mechanism:         {info.mechanism or 'unknown'}",
         f"Start:             {info.start_ns / 1e9:.9f} s",
         f"Duration:          {info.duration_ns / 1e9:.3f} s",
         f"Messages:          {info.message_count}",
-        f"Status:            {info.status or 'unknown'}"
-        + (" (cut short)" if info.cut_short else ""),
+        f"Status:            {status}" + (" (cut short)" if info.cut_short and info.status
+                                          else "") + (" (damaged)" if info.damaged else ""),
+        f"Integrity:         {_integrity(info)}",
     ]
-    lines += [f"  problem:         {p}" for p in info.problems]
+    lines += [f"  problem:         {p}" for p in info.problems if p != info.damage]
     width = max((len(t.name) for t in info.topics), default=0)
     lines.append("Topics:")
-    lines += [f"  {t.name:<{width}}  {t.type:<36} {t.message_count:>9}" for t in info.topics]
+    lines += [f"  {t.name:<{width}}  {t.type:<36} {t.message_count:>9}"
+              + ("" if t.installed else "  (type not installed: decoded from the bag's schema)")
+              for t in info.topics]
     return "\n".join(lines)

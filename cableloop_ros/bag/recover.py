@@ -1,32 +1,58 @@
-"""``bag rebuild-metadata``: regenerate metadata.yaml from the MCAP file, repairing a file cut
-short first.
+"""``bag rebuild-metadata``: regenerate metadata.yaml from the MCAP files, repairing them first.
 
-A file without footer (the recorder was killed) is rewritten up to its last complete record
-and closed with a summary, as ``mcap recover`` does, so that every MCAP reader opens it; the
-rewrite goes to a temporary file that replaces the original only once complete.
+Every file is read through (chunk CRCs checked). A file that is complete and undamaged is kept as
+it is; a file cut short (the recorder was killed), without summary, or with damaged chunks is
+rewritten with every record that is readable and closed with a summary, as ``mcap recover``
+does, so that every MCAP reader opens it. The rewrite goes to a temporary file that replaces the
+original only once complete; a damaged original is kept beside it as ``<file>.damaged``.
+The repair is noted in metadata.yaml's custom_data (``cableloop.repair``).
 """
 from __future__ import annotations
 
 import os
-from typing import Any, Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import yaml
-from mcap.records import Channel, Header, Message, Metadata, Schema
-from mcap.writer import CompressionType, Writer
+from mcap.records import Channel, Metadata, Schema
 
 from cableloop_sim.errors import BagError
 
 from .info import BagInfo, bag_info
-from .metadata import (CLOSED, RECOVERED, STATUS_KEY, TopicEntry, bag_information,
+from .mcap_read import FileReport, McapFileReader
+from .mcap_write import ChunkBuilder, McapFile
+from .metadata import (CLOSED, RECOVERED, STATUS_KEY, FileEntry, TopicEntry, bag_information,
                        custom_data_entries, write_metadata_file)
-from .reader import (Bag, BagLike, Contents, ScanState, check_channel, read_records, open_bag,
-                     summary_contents)
+from .reader import Bag, BagLike, ReadReport, check_channel, open_bag
 from .writer import ROSBAG2_RECORD, rosbag2_record
 
+REPAIR_KEY = "cableloop.repair"
+_CHUNK_BYTES = 1 << 20
 
-def _last_status(contents: Contents) -> str | None:
-    """The status in the last ``rosbag2`` record of the file (rosbag2 reads the last one)."""
-    for record in reversed(contents.metadata):
+
+@dataclass
+class _FileContents:
+    path: Path
+    header_profile: str = "ros2"
+    header_library: str = ""
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    metadata: list[Metadata] = field(default_factory=list)
+    counts: dict[int, int] = field(default_factory=dict)
+    start_ns: int | None = None
+    end_ns: int = 0
+    report: FileReport | None = None
+
+    def entry(self) -> FileEntry:
+        start = self.start_ns or 0
+        count = sum(self.counts.values())
+        return FileEntry(self.path.name, start, self.end_ns - start if count else 0, count)
+
+
+def _last_status(metadata: list[Metadata]) -> str | None:
+    """The status in the last ``rosbag2`` record of a file (rosbag2 reads the last one)."""
+    for record in reversed(metadata):
         if record.name == ROSBAG2_RECORD:
             try:
                 information = yaml.safe_load(record.metadata.get("serialized_metadata", ""))
@@ -36,83 +62,160 @@ def _last_status(contents: Contents) -> str | None:
     return None
 
 
-def _information(bag: Bag, contents: Contents, status: str) -> dict[str, Any]:
-    custom: dict[str, str] = {}
-    for record in contents.metadata:
-        if record.name != ROSBAG2_RECORD:
-            custom.update(custom_data_entries(record.name, record.metadata))
-    custom[STATUS_KEY] = status
-    topics = [TopicEntry(c.topic, contents.schemas[c.schema_id].name,
-                         c.metadata.get("offered_qos_profiles", ""),
-                         c.metadata.get("topic_type_hash", ""), contents.counts.get(c.id, 0))
-              for c in sorted(contents.channels.values(), key=lambda c: c.id)]
-    start = contents.start_ns or 0
-    return bag_information(bag.mcap_path.name, topics, start, contents.end_ns - start, custom)
-
-
-def _rewrite(bag: Bag, information: Callable[[Contents], dict[str, Any]]) -> Contents:
-    """Copy every complete record into a new, properly closed file and swap it in."""
-    tmp = bag.mcap_path.with_name(f".{bag.mcap_path.name}.recovering")
-    contents = Contents(state=ScanState())
-    old_schemas: dict[int, Schema] = {}
-    schema_ids: dict[int, int] = {}
-    channel_ids: dict[int, int] = {}
+def _read(path: Path, rewrite_to: Path | None) -> _FileContents:
+    """One pass over a file: what it holds; with ``rewrite_to``, its readable records copied
+    into a new, properly closed file."""
+    reader = McapFileReader(path)
+    contents = _FileContents(path)
+    out: McapFile | None = None
+    written_schemas: set[int] = set()
+    written_channels: set[int] = set()
+    chunk = ChunkBuilder()
     try:
-        with open(bag.mcap_path, "rb") as f, open(tmp, "wb") as out:
-            writer = Writer(out, compression=CompressionType.ZSTD)
-            for record in read_records(f, bag.mcap_path, contents.state):
-                if isinstance(record, Header):
-                    contents.header = record
-                    writer.start(record.profile, f"{record.library}; recovered by cableloop")
-                elif isinstance(record, (Schema, Channel)) and record.id in (
-                        schema_ids if isinstance(record, Schema) else channel_ids):
-                    continue  # repeated in the summary section
-                elif isinstance(record, Schema):
-                    new = writer.register_schema(record.name, record.encoding, record.data)
-                    old_schemas[record.id], schema_ids[record.id] = record, new
-                    contents.schemas[new] = Schema(id=new, name=record.name,
-                                                   encoding=record.encoding, data=record.data)
-                elif isinstance(record, Channel):
-                    check_channel(bag.mcap_path, record, old_schemas)
-                    new = writer.register_channel(record.topic, record.message_encoding,
-                                                  schema_ids[record.schema_id], record.metadata)
-                    channel_ids[record.id] = new
-                    contents.channels[new] = Channel(
-                        id=new, topic=record.topic, message_encoding=record.message_encoding,
-                        schema_id=schema_ids[record.schema_id], metadata=record.metadata)
-                elif isinstance(record, Message):
-                    cid = channel_ids.get(record.channel_id)
-                    if cid is None:
-                        raise BagError(f"{bag.mcap_path}: message on unknown channel "
-                                       f"{record.channel_id}")
-                    writer.add_message(cid, record.log_time, record.data, record.publish_time,
-                                       record.sequence)
-                    contents.counts[cid] = contents.counts.get(cid, 0) + 1
-                    if contents.start_ns is None or record.log_time < contents.start_ns:
-                        contents.start_ns = record.log_time
-                    contents.end_ns = max(contents.end_ns, record.log_time)
-                elif isinstance(record, Metadata) and record.name != ROSBAG2_RECORD:
-                    writer.add_metadata(record.name, record.metadata)
-                    contents.metadata.append(record)
-            writer.add_metadata(ROSBAG2_RECORD, rosbag2_record(information(contents)))
-            writer.finish()
-        os.replace(tmp, bag.mcap_path)
-    except OSError as err:
-        raise BagError(f"cannot rewrite {bag.mcap_path}: {err}") from None
-    finally:
-        tmp.unlink(missing_ok=True)
+        if rewrite_to is not None:
+            out = McapFile(rewrite_to, "zstd")
+        for channel_id, sequence, log, publish, data in reader.messages(payload=out is not None):
+            if out is not None:
+                if contents.header_library == "" and reader.header is not None:
+                    contents.header_library = reader.header.library
+                    out.header(reader.header.profile,
+                               f"{reader.header.library}; recovered by cableloop")
+                if channel_id not in written_channels:
+                    channel = reader.channels[channel_id]
+                    check_channel(path, channel, reader.schemas)
+                    if channel.schema_id not in written_schemas:
+                        schema = reader.schemas[channel.schema_id]
+                        out.schema(schema.id, schema.name, schema.encoding, schema.data)
+                        written_schemas.add(schema.id)
+                    out.channel(channel.id, channel.topic, channel.message_encoding,
+                                channel.schema_id, channel.metadata)
+                    written_channels.add(channel_id)
+                chunk.add(channel_id, sequence, log, publish, data)
+                if len(chunk.buffer) >= _CHUNK_BYTES:
+                    out.chunk(chunk)
+                    chunk = ChunkBuilder()
+            contents.counts[channel_id] = contents.counts.get(channel_id, 0) + 1
+            if contents.start_ns is None or log < contents.start_ns:
+                contents.start_ns = log
+            contents.end_ns = max(contents.end_ns, log)
+        if reader.header is not None:
+            contents.header_profile = reader.header.profile
+            contents.header_library = reader.header.library
+        for channel in reader.channels.values():
+            check_channel(path, channel, reader.schemas)
+        contents.schemas, contents.channels = dict(reader.schemas), dict(reader.channels)
+        contents.metadata = list(reader.metadata)
+        contents.report = reader.report
+        if out is not None:
+            if reader.header is not None and not written_channels:
+                out.header(reader.header.profile,
+                           f"{reader.header.library}; recovered by cableloop")
+            for channel in reader.channels.values():  # channels without a readable message
+                if channel.id not in written_channels:
+                    if channel.schema_id not in written_schemas:
+                        schema = reader.schemas[channel.schema_id]
+                        out.schema(schema.id, schema.name, schema.encoding, schema.data)
+                        written_schemas.add(schema.id)
+                    out.channel(channel.id, channel.topic, channel.message_encoding,
+                                channel.schema_id, channel.metadata)
+            out.chunk(chunk)
+    except BaseException:
+        if out is not None:
+            out.abandon()
+        raise
+    contents.out = out  # type: ignore[attr-defined]
     return contents
 
 
+def _needs_rewrite(report: FileReport) -> bool:
+    return bool(report.damage or report.truncated or report.unknown_channel
+                or not report.summary)
+
+
+def _topics(files: list[_FileContents]) -> list[TopicEntry]:
+    merged: dict[str, TopicEntry] = {}
+    for contents in files:
+        for channel in sorted(contents.channels.values(), key=lambda c: c.id):
+            schema = contents.schemas[channel.schema_id]
+            count = contents.counts.get(channel.id, 0)
+            previous = merged.get(channel.topic)
+            merged[channel.topic] = TopicEntry(
+                channel.topic, schema.name, channel.metadata.get("offered_qos_profiles", ""),
+                channel.metadata.get("topic_type_hash", ""),
+                count + (previous.message_count if previous else 0))
+    return list(merged.values())
+
+
+def _information(files: list[_FileContents], status: str, repair: str | None) -> dict[str, Any]:
+    custom: dict[str, str] = {}
+    for contents in files:
+        for record in contents.metadata:
+            if record.name != ROSBAG2_RECORD:
+                custom.update(custom_data_entries(record.name, record.metadata))
+    custom[STATUS_KEY] = status
+    if repair:
+        custom[REPAIR_KEY] = repair
+    return bag_information([c.entry() for c in files], _topics(files), custom)
+
+
 def rebuild_metadata(path: BagLike) -> BagInfo:
-    """Regenerate ``metadata.yaml`` by reading the MCAP file (repairing it if it was cut
-    short) and return the bag's new :class:`BagInfo`."""
-    bag = open_bag(path, require_metadata=False)
-    contents = summary_contents(bag)
-    if contents is None:
-        contents = _rewrite(bag, lambda c: _information(bag, c, RECOVERED))
-        status = RECOVERED
-    else:  # complete: closed, unless an earlier repair said otherwise
-        status = RECOVERED if _last_status(contents) == RECOVERED else CLOSED
-    write_metadata_file(bag.path, _information(bag, contents, status))
+    """Regenerate ``metadata.yaml`` by reading the MCAP files (repairing those cut short or
+    damaged, keeping every readable message) and return the bag's new :class:`BagInfo`."""
+    bag = open_bag(path)
+    if bag.metadata is None and (bag.path / "metadata.yaml").is_file() and len(bag.files) == 1:
+        bag = Bag(bag.path, bag.files, None)  # one file of a split bag named: that file alone
+    report = ReadReport()
+    first = [_read(p, None) for p in bag.files]
+    report.files = [c.report for c in first if c.report is not None]
+    damage_text = report.describe_damage()
+    previous = {c.path: _last_status(c.metadata) for c in first}
+    final: list[_FileContents] = []
+    repaired = False
+    for contents in first:
+        assert contents.report is not None
+        if not _needs_rewrite(contents.report):
+            final.append(contents)
+            continue
+        repaired = True
+        tmp = contents.path.with_name(f".{contents.path.name}.recovering")
+        tmp.unlink(missing_ok=True)
+        try:
+            copy = _read(contents.path, tmp)
+            out: McapFile = copy.out  # type: ignore[attr-defined]
+            for record in copy.metadata:
+                if record.name != ROSBAG2_RECORD:
+                    out.metadata(record.name, record.metadata)
+            final.append(copy)
+            # the rosbag2 record is written once every file is known (below)
+            copy.pending = out  # type: ignore[attr-defined]
+        except OSError as err:
+            tmp.unlink(missing_ok=True)
+            raise BagError(f"cannot rewrite {contents.path}: {err}") from None
+    was_recovered = any(s == RECOVERED for s in previous.values()) or (
+        ((bag.metadata or {}).get("custom_data") or {}).get(STATUS_KEY) == RECOVERED)
+    status = RECOVERED if repaired or was_recovered else CLOSED
+    old_repair = ((bag.metadata or {}).get("custom_data") or {}).get(REPAIR_KEY)
+    repair = f"dropped what was unreadable: {damage_text}" if damage_text else old_repair
+    information = _information(final, status, repair)
+    for contents in final:
+        out = getattr(contents, "pending", None)
+        if out is None:
+            continue
+        tmp = out.path
+        try:
+            out.metadata(ROSBAG2_RECORD, rosbag2_record(information))
+            out.finish()
+            if contents.report is not None and (contents.report.damage
+                                                or contents.report.unknown_channel):
+                os.replace(contents.path, contents.path.with_name(contents.path.name
+                                                                  + ".damaged"))
+            os.replace(tmp, contents.path)
+        except OSError as err:
+            raise BagError(f"cannot rewrite {contents.path}: {err}") from None
+        finally:
+            tmp.unlink(missing_ok=True)
+    try:
+        write_metadata_file(bag.path, information)
+    except OSError as err:
+        raise BagError(f"cannot write {bag.path / 'metadata.yaml'}: {err}") from None
     return bag_info(bag.path)

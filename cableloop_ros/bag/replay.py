@@ -7,12 +7,19 @@ calls (:meth:`publish_until`, :meth:`publish_next`) for lock-step replay and tes
 Messages are published as the recorded CDR bytes (rclpy's ``publish`` takes ``bytes``), with
 the QoS their publishers offered when recorded. With ``publish_clock`` the recorded ``/clock``
 is replaced by a ``/clock`` carrying the bag time, as ``ros2 bag play --clock`` does.
+
+Topics whose message type is not installed here cannot be published (rclpy needs the type
+support); they are skipped and named in :attr:`Replayer.skipped`. Damaged chunks are skipped
+too; :attr:`Replayer.report` says what the last pass could not read. Before the first message,
+:meth:`Replayer.wait_for_subscribers` waits until every subscription the ROS graph shows on a
+replayed topic is matched, so the first messages are not published into the void.
 """
 from __future__ import annotations
 
 import time
-from typing import Iterable, Iterator, Mapping, Sequence
+from typing import Callable, Iterable, Iterator, Mapping, Sequence
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
@@ -24,7 +31,7 @@ from msgs_py.qos import COMMAND_QOS, parse_offered_qos, replay_qos
 from msgs_py.topics import CLOCK, find_topic, message_class
 
 from .info import TopicInfo, bag_info
-from .reader import BagLike, BagMessage, iter_messages, open_bag
+from .reader import BagLike, BagMessage, ReadReport, iter_messages, open_bag
 
 NS_PER_S = 1_000_000_000
 
@@ -52,7 +59,7 @@ class Replayer:
             raise InputError(f"start_offset must be >= 0 s, got {start_offset!r}")
         self.node = node
         self.bag = open_bag(bag)
-        self.info = bag_info(self.bag)
+        self.info = bag_info(self.bag, verify=False)  # damage is found (and told) while playing
         self.rate = float(rate)
         self.loop = loop
         self.publish_clock = publish_clock
@@ -66,6 +73,13 @@ class Replayer:
         unknown = [t for t in remaps if t not in recorded]
         if unknown:
             raise BagError(f"remap of {unknown}: not in {self.bag.path}")
+        #: topic -> why it is not replayed (its type is not installed)
+        self.skipped = {t: f"{recorded[t].type} is not installed" for t in wanted
+                        if not recorded[t].installed}
+        wanted = [t for t in wanted if t not in self.skipped]
+        if not wanted and self.skipped:
+            raise BagError(f"nothing of {self.bag.path} can be replayed: " + "; ".join(
+                f"{t}: {why}" for t, why in self.skipped.items()))
         if publish_clock:
             wanted = [t for t in wanted if t != CLOCK.name]
         self._topics = set(wanted)
@@ -80,6 +94,7 @@ class Replayer:
         self._next: BagMessage | None = None
         self._timer = None
         self._t0 = 0.0
+        self.report = ReadReport()
         if self.info.cut_short:
             node.get_logger().warning(f"{self.bag.path}: {'; '.join(self.info.problems)}")
         self._rewind()
@@ -136,8 +151,11 @@ class Replayer:
         return count
 
     def _rewind(self) -> None:
-        # a bag cut short is played up to its last complete chunk (bag_info says so)
-        self._messages = (m for m in iter_messages(self.bag, self._topics, strict=False)
+        # a bag cut short is played up to its last complete chunk (bag_info says so), a damaged
+        # one without its damaged chunks (self.report says which)
+        self.report = ReadReport()
+        self._messages = (m for m in iter_messages(self.bag, self._topics, strict=False,
+                                                   report=self.report)
                           if m.log_time_ns >= self.first_ns)
         self._next = next(self._messages, None)
 
@@ -148,6 +166,45 @@ class Replayer:
             if self.loop:
                 self._rewind()
                 self._t0 = time.monotonic()
+
+    # --- discovery ----------------------------------------------------------------------------
+
+    def unmatched(self) -> list[str]:
+        """Replayed topics on which the ROS graph shows a subscription that the publisher has
+        not matched yet."""
+        return [name for name, pub in self._publishers.items()
+                if pub.get_subscription_count() < self.node.count_subscribers(pub.topic_name)]
+
+    def wait_for_subscribers(self, spin: Callable[[float], None], timeout: float = 5.0,
+                             settle: float = 0.3) -> list[str]:
+        """Spin (``spin(seconds)``) until every subscription the graph shows on a replayed topic
+        is matched and nothing changed for ``settle`` seconds, at most ``timeout`` seconds, as
+        ``ros2 bag play`` waits for discovery before its first message. Returns the topics
+        still unmatched (e.g. a subscriber with incompatible QoS)."""
+        deadline = time.monotonic() + timeout
+        last, since = None, time.monotonic()
+        while True:
+            state = tuple((pub.get_subscription_count(),
+                           self.node.count_subscribers(pub.topic_name))
+                          for pub in self._publishers.values())
+            now = time.monotonic()
+            if state != last:
+                last, since = state, now
+            if all(matched >= known for matched, known in state) and now - since >= settle:
+                return []
+            if now >= deadline:
+                return self.unmatched()
+            spin(0.02)
+
+    def wait_for_all_acked(self, timeout: float = 2.0) -> bool:
+        """Wait until every reliable subscriber acknowledged what was published (so that
+        exiting right after the last message loses nothing); False on timeout."""
+        deadline = time.monotonic() + timeout
+        ok = True
+        for pub in self._publishers.values():
+            left = max(0.0, deadline - time.monotonic())
+            ok = pub.wait_for_all_acked(Duration(nanoseconds=round(left * 1e9))) and ok
+        return ok
 
     # --- real time ----------------------------------------------------------------------------
 

@@ -1,16 +1,21 @@
-"""BagWriter: a rosbag2 MCAP bag written by a background thread.
+"""BagWriter: a rosbag2 MCAP bag, possibly split into several files, written in the background.
 
-Callers (the recorder's subscription callbacks) only append to a bounded queue, so writing
-never blocks a publisher; when the queue is full the message is dropped and counted. The
-writer thread closes the current chunk at a size limit and at least every ``flush_period``
-seconds, so after a crash the file is readable up to its last complete chunk.
+A caller (the recorder's subscription callbacks) appends each message to the chunk being filled
+(:class:`~.mcap_write.ChunkBuilder`: a few microseconds, under a lock), so writing never blocks
+a publisher; a background thread compresses and writes closed chunks. When more than
+``queue_size`` messages are waiting for the disk, new ones are dropped and counted. A chunk is
+closed at ``chunk_size`` bytes and at least every ``flush_period`` seconds, so after a crash the
+file is readable up to its last flush.
+
+Splitting follows ``ros2 bag record --max-bag-size/--max-bag-duration``: the bag directory holds
+``<name>_0.mcap``, ``<name>_1.mcap``, ..., each a complete MCAP file with its own schemas,
+channels, metadata records and summary; ``metadata.yaml`` lists them in order
+(``relative_file_paths`` and ``files``).
 """
 from __future__ import annotations
 
 import collections
-import os
 import re
-import struct
 import threading
 import time
 from dataclasses import dataclass, field
@@ -19,7 +24,6 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from mcap.writer import CompressionType, Writer
 from rclpy.qos import QoSProfile
 
 from cableloop_sim.errors import BagError, InputError
@@ -29,9 +33,10 @@ from msgs_py.qos import offered_qos_yaml
 from msgs_py.schemas import Schema, schema
 from msgs_py.topics import find_topic
 
-from .metadata import (CLOSED, RECORDING, ROS_DISTRO, SERIALIZATION, STATUS_KEY, TopicEntry,
-                       bag_information, custom_data_entries, dump_yaml, metadata_value,
-                       write_metadata_file)
+from .mcap_write import COMPRESSIONS, ChunkBuilder, McapFile
+from .metadata import (CLOSED, RECORDING, ROS_DISTRO, SERIALIZATION, STATUS_KEY, FileEntry,
+                       TopicEntry, bag_information, custom_data_entries, dump_yaml,
+                       metadata_value, write_metadata_file)
 
 PROFILE = "ros2"
 ROSBAG2_RECORD = "rosbag2"
@@ -89,116 +94,140 @@ class WriteStats:
     topic_counts: dict[str, int]
     start_ns: int
     end_ns: int
+    files: tuple[Path, ...] = ()
 
 
 @dataclass
-class _Totals:
-    counts: dict[str, int] = field(default_factory=dict)
+class _FileTotals:
+    """Messages accepted into one file of the bag."""
+
+    path: Path
+    count: int = 0
     start_ns: int | None = None
     end_ns: int = 0
+    channels: dict[str, int] = field(default_factory=dict)  # topic -> channel id in this file
+    schemas: dict[str, int] = field(default_factory=dict)  # type -> schema id in this file
+    bytes_estimate: float = 0.0  # of the chunks handed to the writer thread (compressed guess)
 
-
-#: An MCAP Footer record (no summary: summary_start = 0) followed by the closing magic.
-_PROVISIONAL_END = b"\x02" + struct.pack("<QQQI", 20, 0, 0, 0) + b"\x89MCAP0\r\n"
-
-
-class _TrailedFile:
-    """The MCAP file as the writer's stream: each flush writes the new records *and* a provisional
-    footer (no summary) in one ``pwrite`` at the end of the data, the next flush writing over it.
-    So at any moment, a recorder killed with SIGKILL included, the file on disk is a valid MCAP
-    file without a summary, which every reader (mcap, rosbags) can scan up to the last flush."""
-
-    def __init__(self, path: Path):
-        self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-        self._end = 0  # bytes of real data on disk (the provisional end follows them)
-        self._pending = bytearray()
-
-    def write(self, data: bytes) -> int:
-        self._pending += data
-        return len(data)
-
-    def tell(self) -> int:
-        return self._end + len(self._pending)
-
-    def flush(self, final: bool = False) -> None:
-        if self._pending:
-            os.pwrite(self._fd, bytes(self._pending) + (b"" if final else _PROVISIONAL_END), self._end)
-            self._end += len(self._pending)
-            self._pending.clear()
-
-    def close(self) -> None:
-        """Write the rest (the real summary and footer) and cut the provisional end off."""
-        self.flush(final=True)
-        os.ftruncate(self._fd, self._end)
-        os.close(self._fd)
+    def entry(self) -> FileEntry:
+        start = self.start_ns or 0
+        return FileEntry(self.path.name, start, self.end_ns - start if self.count else 0,
+                         self.count)
 
 
 class BagWriter:
-    """Writes ``<directory>/<run_id>/`` with ``<run_id>_0.mcap`` and ``metadata.yaml``.
+    """Writes a rosbag2 bag directory: ``<directory>/<run_id>/`` (``--bag DIR --run-id ID``) or,
+    with ``output``, that directory itself (``ros2 bag record -o NAME``). Its files are
+    ``<name>_0.mcap``, ``<name>_1.mcap``, ... and ``metadata.yaml``.
 
-    :param queue_size: messages held before new ones are dropped (see :attr:`dropped`).
+    :param queue_size: messages waiting for the disk before new ones are dropped (see
+        :attr:`dropped`).
     :param chunk_size: uncompressed bytes after which a chunk is closed.
     :param flush_period: seconds after which a chunk holding messages is closed anyway.
+    :param compression: chunk compression, ``zstd`` (default), ``lz4`` or ``none``.
+    :param max_bag_size: start a new file once the current one reaches this many bytes
+        (0: never), as ``ros2 bag record --max-bag-size``.
+    :param max_bag_duration: start a new file once the current one spans this many seconds of
+        log time (0: never), as ``ros2 bag record --max-bag-duration``.
     """
 
-    def __init__(self, directory: str | Path, run_id: str | None = None, *,
-                 queue_size: int = 200_000, chunk_size: int = 1 << 20,
-                 flush_period: float = 0.5, compression: str = "zstd") -> None:
-        run_id = run_id or default_run_id()
-        if not _RUN_ID.match(run_id):
-            raise InputError(f"run id {run_id!r} must be letters, digits, '_', '-', '.'")
-        if compression not in ("zstd", "none"):
-            raise InputError(f"compression {compression!r} must be 'zstd' or 'none'")
-        self.run_id = run_id
-        self.path = Path(directory) / run_id
-        self.mcap_path = self.path / f"{run_id}_0.mcap"
+    def __init__(self, directory: str | Path | None = None, run_id: str | None = None, *,
+                 output: str | Path | None = None, queue_size: int = 200_000,
+                 chunk_size: int = 1 << 20, flush_period: float = 0.5,
+                 compression: str = "zstd", max_bag_size: int = 0,
+                 max_bag_duration: float = 0.0) -> None:
+        if compression not in COMPRESSIONS:
+            raise InputError(f"compression {compression!r} must be one of "
+                             f"{', '.join(COMPRESSIONS)}")
+        if not max_bag_size >= 0 or not max_bag_duration >= 0:
+            raise InputError("max_bag_size and max_bag_duration must be >= 0 (0: no split)")
+        if output is not None:
+            if directory is not None or run_id is not None:
+                raise InputError("give either output (the bag directory) or directory and "
+                                 "run_id, not both")
+            self.path = Path(output)
+            self.run_id = self.path.name
+            if not self.run_id or self.run_id in (".", ".."):
+                raise InputError(f"bag output {str(output)!r} names no directory")
+        else:
+            run_id = run_id or default_run_id()
+            if not _RUN_ID.match(run_id):
+                raise InputError(f"run id {run_id!r} must be letters, digits, '_', '-', '.'")
+            self.run_id = run_id
+            self.path = Path("bags" if directory is None else directory) / run_id
         if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise BagError(f"bag directory {self.path} already exists and is not empty")
         try:
             self.path.mkdir(parents=True, exist_ok=True)
-            self._file = _TrailedFile(self.mcap_path)
         except OSError as err:
-            raise BagError(f"cannot create bag {self.mcap_path}: {err}") from None
-        self._mcap = Writer(self._file, chunk_size=chunk_size,
-                            compression=CompressionType.ZSTD if compression == "zstd"
-                            else CompressionType.NONE)
-        self._mcap.start(profile=PROFILE, library=library_string())
-
-        self._specs: dict[str, TopicSpec] = {}
-        self._channels: dict[str, int] = {}
-        self._schemas: dict[str, int] = {}
-        self._sequence: dict[str, int] = {}
-        self._custom: dict[str, str] = {}
-        self._totals = _Totals()
-        self._queue: collections.deque = collections.deque()
+            raise BagError(f"cannot create bag directory {self.path}: {err}") from None
+        self.compression = compression
+        self.max_bag_size = int(max_bag_size)
+        self.max_bag_duration_ns = round(float(max_bag_duration) * 1e9)
+        # small files need small chunks to be split near their limit
+        self._chunk_size = chunk_size if not self.max_bag_size else \
+            max(4096, min(chunk_size, self.max_bag_size // 8))
         self._queue_size = queue_size
         self._flush_period = flush_period
+
+        self._lock = threading.Lock()
+        self._specs: dict[str, TopicSpec] = {}
+        self._sequence: dict[str, int] = {}
+        self._records: dict[str, dict[str, str]] = {}  # metadata records, repeated in each file
+        self._custom: dict[str, str] = {}
+        self._counts: dict[str, int] = {}
+        self._files: list[_FileTotals] = []
+        self._chunk = ChunkBuilder()
+        self._waiting = 0  # messages accepted, not yet on disk
         self._dropped = 0
-        self._drop_lock = threading.Lock()
-        self._closing = threading.Event()
+        self._ratio = 1.0  # compressed / uncompressed bytes so far
+        self._work: collections.deque = collections.deque()
+        self._wake = threading.Event()
+        self._closing = False
         self._error: BaseException | None = None
         self._stats: WriteStats | None = None
+        self._open: dict[int, McapFile] = {}  # writer thread side
+        self._disk_sizes: dict[int, int] = {}
 
-        # Written at open, like rosbag2: a bag cut short still says what it is.
-        placeholder = self._information(RECORDING)
-        self._mcap.add_metadata(ROSBAG2_RECORD, rosbag2_record(placeholder))
-        self._mcap.flush()
-        write_metadata_file(self.path, placeholder)
-        self._thread = threading.Thread(target=self._run, name=f"bag-writer-{run_id}",
+        try:
+            self._start_file()
+            # Written at open, like rosbag2: a bag cut short still says what it is.
+            placeholder = self._information(RECORDING)
+            first = McapFile(self._files[0].path, compression)
+            self._open[0] = first
+            self._work.clear()
+            first.header(PROFILE, library_string())
+            first.metadata(ROSBAG2_RECORD, rosbag2_record(placeholder))
+            first.flush()
+            write_metadata_file(self.path, placeholder)
+        except OSError as err:
+            raise BagError(f"cannot create bag {self.mcap_path}: {err}") from None
+        self._thread = threading.Thread(target=self._run, name=f"bag-writer-{self.run_id}",
                                         daemon=True)
         self._thread.start()
 
     # --- caller side --------------------------------------------------------------------------
 
     @property
+    def mcap_path(self) -> Path:
+        """The first MCAP file of the bag."""
+        return self._files[0].path
+
+    @property
+    def mcap_paths(self) -> list[Path]:
+        """Every MCAP file of the bag so far, in order."""
+        return [f.path for f in self._files]
+
+    @property
     def dropped(self) -> int:
-        """Messages refused because the queue was full."""
+        """Messages refused because too many were waiting for the disk."""
         return self._dropped
 
     @property
     def counts(self) -> dict[str, int]:
-        """Messages handed to the MCAP file so far, per topic."""
-        return dict(self._totals.counts)
+        """Messages accepted so far, per topic."""
+        with self._lock:
+            return dict(self._counts)
 
     def register_topic(self, name: str, type_name: str | None = None,
                        offered_qos: Sequence[QoSProfile] | None = None) -> None:
@@ -214,64 +243,91 @@ class BagWriter:
         except MessageError as err:
             raise MessageError(f"topic {name!r}: {err}") from None
         spec = TopicSpec(name, spec_schema, offered_qos_yaml(offered_qos))
-        previous = self._specs.setdefault(name, spec)
+        with self._lock:
+            previous = self._specs.setdefault(name, spec)
         if previous is not spec and previous.schema.name != spec.schema.name:
             raise MessageError(f"topic {name!r} is already registered as {previous.schema.name}")
 
     def add_metadata(self, name: str, data: Mapping[str, Any]) -> None:
-        """Store a metadata record (values as strings, non-strings as YAML) in the MCAP and
-        under ``<name>.<key>`` in metadata.yaml's custom_data."""
+        """Store a metadata record (values as strings, non-strings as YAML) in the MCAP file
+        (every file of a split bag) and under ``<name>.<key>`` in metadata.yaml's custom_data."""
         if name == ROSBAG2_RECORD:
             raise InputError(f"metadata record name {name!r} is reserved for rosbag2")
-        self._check_open()
         record = {str(k): metadata_value(v) for k, v in data.items()}
-        self._custom.update(custom_data_entries(name, record))
-        self._queue.append(("meta", name, record))  # never dropped
+        with self._lock:
+            self._check_open()
+            self._custom.update(custom_data_entries(name, record))
+            self._records[name] = {**self._records.get(name, {}), **record}
+            self._work.append(("meta", len(self._files) - 1, name, record))
+        self._wake.set()
 
     def write(self, topic: str, data: bytes, log_time_ns: int,
               publish_time_ns: int | None = None) -> bool:
-        """Queue one serialized (CDR) message; False if it was dropped (queue full)."""
+        """Add one serialized (CDR) message; False if it was dropped (too many waiting)."""
         spec = self._specs.get(topic)
         if spec is None:
             self.register_topic(topic)
             spec = self._specs[topic]
-        self._check_open()
-        if len(self._queue) >= self._queue_size:
-            with self._drop_lock:
+        with self._lock:
+            self._check_open()
+            if self._waiting >= self._queue_size:
                 self._dropped += 1
-            return False
-        self._queue.append((spec, data, log_time_ns,
-                            log_time_ns if publish_time_ns is None else publish_time_ns))
+                return False
+            current = self._files[-1]
+            if current.count and self._must_split(current, log_time_ns):
+                self._split()
+                current = self._files[-1]
+            channel = current.channels.get(topic)
+            if channel is None:
+                channel = self._open_channel(current, spec)
+            sequence = self._sequence[topic] = (self._sequence.get(topic, 0) + 1) & 0xFFFFFFFF
+            chunk = self._chunk
+            if not chunk.count:
+                chunk.opened = time.monotonic()
+            chunk.add(channel, sequence, log_time_ns,
+                      log_time_ns if publish_time_ns is None else publish_time_ns, data)
+            self._counts[topic] = self._counts.get(topic, 0) + 1
+            current.count += 1
+            if current.start_ns is None or log_time_ns < current.start_ns:
+                current.start_ns = log_time_ns
+            if log_time_ns > current.end_ns:
+                current.end_ns = log_time_ns
+            self._waiting += 1
+            if len(chunk.buffer) >= self._chunk_size:
+                self._close_chunk()
         return True
 
     def write_message(self, topic: str, message: Any, log_time_ns: int,
                       publish_time_ns: int | None = None) -> bool:
-        """Serialize an rclpy message (exactly, see :func:`msgs_py.cdr.serialize`) and queue it."""
+        """Serialize an rclpy message (exactly, see :func:`msgs_py.cdr.serialize`) and add it."""
         return self.write(topic, serialize(message), log_time_ns, publish_time_ns)
 
     def close(self) -> WriteStats:
-        """Write what is queued, the summary and the final metadata.yaml. Idempotent."""
+        """Write what is waiting, the summaries and the final metadata.yaml. Idempotent."""
         if self._stats is not None:
             return self._stats
-        self._closing.set()
+        with self._lock:
+            if not self._closing:
+                self._close_chunk()
+                self._work.append(("meta", len(self._files) - 1, ROSBAG2_RECORD,
+                                   rosbag2_record(self._information(CLOSED))))
+                self._work.append(("finish", len(self._files) - 1))
+                self._closing = True
+        self._wake.set()
         self._thread.join()
-        # a write() racing close() may have queued after the thread left: count it as dropped
-        self._dropped += sum(1 for item in self._queue if item[0] != "meta")
-        self._queue.clear()
         try:
             if self._error is not None:
-                raise BagError(f"writing {self.mcap_path} failed: {self._error}")
-            information = self._information(CLOSED)
-            self._mcap.add_metadata(ROSBAG2_RECORD, rosbag2_record(information))
-            self._mcap.finish()
-            self._file.close()
-            write_metadata_file(self.path, information)
+                raise BagError(f"writing {self._files[-1].path} failed: {self._error}")
+            write_metadata_file(self.path, self._information(CLOSED))
         except OSError as err:
-            raise BagError(f"closing {self.mcap_path} failed: {err}") from None
-        totals = self._totals
-        self._stats = WriteStats(self.path, sum(totals.counts.values()), self._dropped,
-                                 self.mcap_path.stat().st_size, dict(totals.counts),
-                                 totals.start_ns or 0, totals.end_ns)
+            raise BagError(f"closing {self.path} failed: {err}") from None
+        files = [f for f in self._files]
+        starts = [f.start_ns for f in files if f.start_ns is not None]
+        self._stats = WriteStats(self.path, sum(self._counts.values()), self._dropped,
+                                 sum(f.path.stat().st_size for f in files), dict(self._counts),
+                                 min(starts) if starts else 0,
+                                 max((f.end_ns for f in files), default=0),
+                                 tuple(f.path for f in files))
         return self._stats
 
     def __enter__(self) -> BagWriter:
@@ -280,75 +336,132 @@ class BagWriter:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    # --- caller side, under the lock -----------------------------------------------------------
+
     def _check_open(self) -> None:
-        if self._closing.is_set():
+        if self._closing:
             raise BagError(f"bag {self.path} is closed")
         if self._error is not None:
-            raise BagError(f"writing {self.mcap_path} failed: {self._error}")
+            raise BagError(f"writing {self._files[-1].path} failed: {self._error}")
+
+    def _start_file(self) -> None:
+        index = len(self._files)
+        self._files.append(_FileTotals(self.path / f"{self.run_id}_{index}.mcap"))
+
+    def _must_split(self, current: _FileTotals, log_ns: int) -> bool:
+        if self.max_bag_duration_ns and current.start_ns is not None \
+                and log_ns - current.start_ns >= self.max_bag_duration_ns:
+            return True
+        if self.max_bag_size:
+            estimate = current.bytes_estimate + len(self._chunk.buffer) * self._ratio
+            return estimate >= self.max_bag_size
+        return False
+
+    def _split(self) -> None:
+        """Finish the current file and start the next (the writer thread does the I/O)."""
+        self._close_chunk()
+        old = len(self._files) - 1
+        self._work.append(("meta", old, ROSBAG2_RECORD,
+                           rosbag2_record(self._information(RECORDING))))
+        self._work.append(("finish", old))
+        self._start_file()
+        new = len(self._files) - 1
+        self._work.append(("open", new, self._files[new].path))
+        for name, record in self._records.items():
+            self._work.append(("meta", new, name, record))
+        self._wake.set()
+
+    def _open_channel(self, current: _FileTotals, spec: TopicSpec) -> int:
+        index = len(self._files) - 1
+        schema_id = current.schemas.get(spec.schema.name)
+        if schema_id is None:
+            schema_id = current.schemas[spec.schema.name] = len(current.schemas) + 1
+            self._work.append(("schema", index, schema_id, spec.schema))
+        channel = current.channels[spec.name] = len(current.channels) + 1
+        self._work.append(("channel", index, channel, spec, schema_id))
+        return channel
+
+    def _close_chunk(self) -> None:
+        chunk = self._chunk
+        if chunk.count:
+            current = self._files[-1]
+            current.bytes_estimate += len(chunk.buffer) * self._ratio
+            self._work.append(("chunk", len(self._files) - 1, chunk))
+            self._chunk = ChunkBuilder()
+            self._wake.set()
 
     def _information(self, status: str) -> dict[str, Any]:
-        totals = self._totals
         topics = [TopicEntry(name, spec.schema.name, spec.offered_qos_profiles,
-                             spec.schema.type_hash, totals.counts.get(name, 0))
-                  for name, spec in list(self._specs.items()) if name in self._channels]
-        start = totals.start_ns or 0
-        duration = totals.end_ns - start if totals.start_ns is not None else 0
-        return bag_information(self.mcap_path.name, topics, start, duration,
+                             spec.schema.type_hash, self._counts.get(name, 0))
+                  for name, spec in list(self._specs.items()) if name in self._counts]
+        return bag_information([f.entry() for f in self._files], topics,
                                {**self._custom, STATUS_KEY: status})
 
     # --- writer thread ------------------------------------------------------------------------
 
     def _run(self) -> None:
         last_flush = time.monotonic()
-        unflushed = False
         try:
             while True:
-                try:
-                    item = self._queue.popleft()
-                except IndexError:
-                    if self._closing.is_set():
-                        return
-                    self._closing.wait(0.002)
-                    item = None
-                if item is not None:
-                    if item[0] == "meta":
-                        self._mcap.add_metadata(item[1], item[2])
-                    else:
-                        self._add_message(*item)
-                        unflushed = True
-                if unflushed and time.monotonic() - last_flush >= self._flush_period:
-                    self._mcap.flush()  # closes the chunk and pushes it to the OS
-                    # a provisional metadata.yaml with the topics and counts so far, so that a
-                    # bag cut short opens in rosbag2-style readers as it is
-                    write_metadata_file(self.path, self._information(RECORDING))
-                    last_flush, unflushed = time.monotonic(), False
+                self._wake.wait(max(0.001, self._flush_period / 4))
+                self._wake.clear()
+                self._drain()
+                now = time.monotonic()
+                with self._lock:
+                    closing = self._closing and not self._work
+                    if not closing and self._chunk.count \
+                            and now - self._chunk.opened >= self._flush_period:
+                        self._close_chunk()
+                if closing:
+                    return
+                self._drain()
+                if now - last_flush >= self._flush_period:
+                    for mcap in self._open.values():
+                        mcap.flush()  # pushes the chunks to the OS, with a provisional end
+                    with self._lock:
+                        information = self._information(RECORDING)
+                    # a provisional metadata.yaml with the files, topics and counts so far, so
+                    # that a bag cut short opens in rosbag2-style readers as it is
+                    write_metadata_file(self.path, information)
+                    last_flush = now
         except BaseException as err:  # reported by write() and close()
             self._error = err
+            for mcap in self._open.values():
+                mcap.abandon()
 
-    def _add_message(self, spec: TopicSpec, data: bytes, log_ns: int, publish_ns: int) -> None:
-        channel = self._channels.get(spec.name)
-        if channel is None:
-            channel = self._open_channel(spec)
-        sequence = self._sequence[spec.name] = (self._sequence[spec.name] + 1) & 0xFFFFFFFF
-        self._mcap.add_message(channel, log_time=log_ns, data=data, publish_time=publish_ns,
-                               sequence=sequence)
-        totals = self._totals
-        totals.counts[spec.name] = totals.counts.get(spec.name, 0) + 1
-        if totals.start_ns is None or log_ns < totals.start_ns:
-            totals.start_ns = log_ns
-        if log_ns > totals.end_ns:
-            totals.end_ns = log_ns
-
-    def _open_channel(self, spec: TopicSpec) -> int:
-        schema_id = self._schemas.get(spec.schema.name)
-        if schema_id is None:
-            schema_id = self._mcap.register_schema(spec.schema.name, spec.schema.encoding,
-                                                   spec.schema.data)
-            self._schemas[spec.schema.name] = schema_id
-        channel = self._mcap.register_channel(
-            spec.name, SERIALIZATION, schema_id,
-            {"offered_qos_profiles": spec.offered_qos_profiles,
-             "topic_type_hash": spec.schema.type_hash})
-        self._channels[spec.name] = channel
-        self._sequence[spec.name] = 0
-        return channel
+    def _drain(self) -> None:
+        while True:
+            with self._lock:
+                if not self._work:
+                    return
+                item = self._work.popleft()
+            kind, index = item[0], item[1]
+            if kind == "open":
+                mcap = self._open[index] = McapFile(item[2], self.compression)
+                mcap.header(PROFILE, library_string())
+                continue
+            mcap = self._open[index]
+            if kind == "chunk":
+                chunk = item[2]
+                before = mcap.size
+                mcap.chunk(chunk)
+                with self._lock:
+                    self._waiting -= chunk.count
+                    if chunk.buffer:  # learn the compression ratio for the size split
+                        self._ratio = 0.8 * self._ratio + 0.2 * min(
+                            1.0, (mcap.size - before) / len(chunk.buffer))
+                        self._files[index].bytes_estimate = mcap.size
+                mcap.flush()
+            elif kind == "schema":
+                spec_schema = item[3]
+                mcap.schema(item[2], spec_schema.name, spec_schema.encoding, spec_schema.data)
+            elif kind == "channel":
+                spec = item[3]
+                mcap.channel(item[2], spec.name, SERIALIZATION, item[4],
+                             {"offered_qos_profiles": spec.offered_qos_profiles,
+                              "topic_type_hash": spec.schema.type_hash})
+            elif kind == "meta":
+                mcap.metadata(item[2], item[3])
+            elif kind == "finish":
+                mcap.finish()
+                del self._open[index]

@@ -91,12 +91,33 @@ def test_unknown_schema(tmp_path):
         writer.add_message(channel, T0, b"\x00\x01\x00\x00\x07\x00\x00\x00", T0)
         writer.finish()
     info = rebuild_metadata(bag)  # readable as raw data, listed with its type
-    assert [(t.name, t.type, t.message_count) for t in info.topics] == [("/bar",
-                                                                        "foo_msgs/msg/Bar", 1)]
-    with pytest.raises(BagError, match="foo_msgs/msg/Bar.*not installed.*unknown schema"):
-        list(iter_decoded(bag))
-    with pytest.raises(BagError, match="foo_msgs/msg/Bar"):
-        export_csv(bag, tmp_path / "csv")
+    assert [(t.name, t.type, t.message_count, t.installed) for t in info.topics] == [
+        ("/bar", "foo_msgs/msg/Bar", 1, False)]
+    [item] = list(iter_decoded(bag))  # decoded from the embedded definition
+    assert (item.type, item.message.x) == ("foo_msgs/msg/Bar", 7)
+    result = export_csv(bag, tmp_path / "csv")
+    assert result.complete and (tmp_path / "csv" / "bar.csv").read_text().splitlines() == [
+        "log_time_ns,publish_time_ns,x", f"{T0},{T0},7"]
+
+
+def test_type_without_definition_is_skipped_by_export(tmp_path):
+    bag = tmp_path / "nodef"
+    bag.mkdir()
+    with open(bag / "nodef_0.mcap", "wb") as f:
+        writer = Writer(f)
+        writer.start("ros2", "someone else")
+        bad = writer.register_schema("foo_msgs/msg/Bar", "ros2msg", b"")
+        good = writer.register_schema("std_msgs/msg/String", "ros2msg", b"string data\n")
+        channels = [writer.register_channel(t, "cdr", s) for t, s in (("/bar", bad),
+                                                                       ("/chatter", good))]
+        writer.add_message(channels[0], T0, b"\x00\x01\x00\x00\x07\x00\x00\x00", T0)
+        writer.add_message(channels[1], T0 + 1, b"\x00\x01\x00\x00\x03\x00\x00\x00hi\x00", T0)
+        writer.finish()
+    with pytest.raises(BagError, match="foo_msgs/msg/Bar.*not installed.*no definition"):
+        list(iter_decoded(bag, topics=["/bar"]))
+    result = export_csv(bag, tmp_path / "csv")  # the other topic is exported all the same
+    assert list(result.skipped) == ["/bar"] and list(result.files) == ["/chatter"]
+    assert (tmp_path / "csv" / "chatter.csv").read_text().splitlines()[1].endswith(",hi")
 
 
 def test_schema_of_another_encoding(tmp_path):
@@ -126,10 +147,14 @@ def test_other_profile(tmp_path):
 
 def test_missing_metadata_yaml(good_bag):
     (good_bag / "metadata.yaml").unlink()
-    for call in (bag_info, open_bag, lambda p: list(iter_messages(p))):
-        with pytest.raises(BagError, match="metadata.yaml is missing.*rebuild-metadata"):
-            call(good_bag)
+    assert len(list(iter_messages(good_bag))) == 300  # read from the MCAP file alone
+    info = bag_info(good_bag)
+    assert info.message_count == 300 and info.metadata_version is None
+    assert any("metadata.yaml is missing" in p and "rebuild-metadata" in p for p in info.problems)
+    with pytest.raises(BagError, match="metadata.yaml is missing"):
+        open_bag(good_bag, require_metadata=True)
     assert rebuild_metadata(good_bag).message_count == 300
+    assert not bag_info(good_bag).problems
 
 
 def test_metadata_yaml_that_is_not_rosbag2(good_bag):
@@ -145,7 +170,7 @@ def test_empty_directory_and_missing_path(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(BagError, match="no .mcap file.*empty directory"):
         open_bag(tmp_path / "empty", require_metadata=False)
-    with pytest.raises(BagError, match="metadata.yaml is missing"):
+    with pytest.raises(BagError, match="no .mcap file"):
         bag_info(tmp_path / "empty")
     with pytest.raises(BagError, match="no bag at"):
         bag_info(tmp_path / "nowhere")

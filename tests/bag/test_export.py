@@ -18,7 +18,7 @@ def test_one_csv_per_topic_with_flattened_columns(tmp_path, samples):
     for k, (topic, message) in enumerate(samples):
         writer.write_message(topic, message, T0 + k, T0 + k - 3)
     writer.close()
-    files = export_csv(writer.path, tmp_path / "out")
+    files = export_csv(writer.path, tmp_path / "out").files
     assert set(files) == {t.name for t in T.ALL_TOPICS}
     assert files[T.JOINT_STATES.name].name == "cableloop.joint_states.csv"
     assert files[T.CLOCK.name] == tmp_path / "out" / "clock.csv"
@@ -47,7 +47,7 @@ def test_variable_length_arrays_leave_cells_empty(tmp_path, samples):
         if topic == T.SPRING_ESTIMATES.name:
             writer.write_message(topic, message, T0 + k)
     writer.close()
-    header, rows = read_csv(export_csv(writer.path, tmp_path / "out")[T.SPRING_ESTIMATES.name])
+    header, rows = read_csv(export_csv(writer.path, tmp_path / "out").files[T.SPRING_ESTIMATES.name])
     assert "name.1" in header and "position.1" in header
     lengths = [len(item.message.name) for item in iter_decoded(writer.path)]
     assert sorted(set(lengths)) == [1, 2]
@@ -61,7 +61,7 @@ def test_nested_messages_bytes_and_floats(tmp_path, samples):
         if topic in (T.MARKERS.name, T.DIAGNOSTICS.name):
             writer.write_message(topic, message, T0 + k)
     writer.close()
-    files = export_csv(writer.path, tmp_path / "out")
+    files = export_csv(writer.path, tmp_path / "out").files
     decoded = {}
     for item in iter_decoded(writer.path):
         decoded.setdefault(item.topic, []).append(item.message)

@@ -42,7 +42,8 @@ def test_recorder_records_what_was_published(ros_context, tmp_path):
             executor.spin_once(timeout_sec=0.0)
         talker.get_logger().info(f"round {i}")
     assert spin_until(executor, lambda: sum(recorder.writer.counts.get(t.name, 0)
-                                            for t in CONTRACT) >= len(sent))
+                                            for t in CONTRACT) >= len(sent)
+                      and recorder.writer.counts.get(T.ROSOUT.name, 0) >= 5)
     stats = recorder.close()
     assert stats.dropped == 0
     recorder.destroy_node()
