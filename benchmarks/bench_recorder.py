@@ -1,20 +1,23 @@
-"""Recorder throughput at the suite's rates and at ten times those rates.
+"""Recorder: nothing lost at 10x the suite's rates, nor at 1x beside CPU hogs; writer throughput.
 
-Three measurements, printed (no pass/fail):
-1. BagWriter fed in real time with the suite's message mix (kinematics 4 topics at 250 Hz,
-   driver 4 topics at 1 kHz incl. /clock, diagnostics 10 Hz, markers 30 Hz), then 10x: messages
-   offered, written, dropped, and how long close() took after the last message.
-2. BagWriter fed as fast as possible (sustained throughput) against the bare mcap Writer on the
-   same messages (same chunk size and zstd): messages/s, MB/s and the ratio.
-3. The Recorder node end to end: a publisher process publishes the same mix through the
-   middleware, the Recorder in this process records; published vs recorded per second.
+Every figure is printed against a baseline measured in the same run (no pass/fail):
 
-Targets (contract of the recorder): no drops at the suite's rates, >= 20 000 messages/s
-sustained by the writer.
+1. **Writer throughput**: BagWriter fed as fast as possible with 10 s of the 10x mix, against
+   the bare ``mcap`` package's Writer on the same messages (same chunk size, zstd).
+   Target (issue 15, 4): ratio BagWriter / bare mcap >= 0.7.
+2. **BagWriter fed in real time** at 1x and 10x: offered, written, dropped, close time.
+3. **Across processes**, as the suite runs it: a publisher process (the suite's nodes) publishes
+   the mix, tick by tick, through the middleware; the recorder runs in its own process
+   (``RecorderProcess``, exactly as ``cableloop run`` starts it). Published vs recorded per
+   topic: the baseline is what was published. Cases: 1x, 10x, and 1x with one CPU-bound
+   process per core competing (``os.cpu_count()``). Target: 0 lost in every case.
+
+Run: ``.venv/bin/python benchmarks/bench_recorder.py`` (about 1.5 min on 2 cores).
 """
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
 import os
 import shutil
 import subprocess
@@ -26,7 +29,7 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
-from cableloop_ros.bag import BagWriter
+from cableloop_ros.bag import BagWriter, bag_info
 from msgs_py import convert as C
 from msgs_py import diagnostics as D
 from msgs_py import markers as M
@@ -35,7 +38,6 @@ from msgs_py.cdr import serialize
 from msgs_py.schemas import schema
 
 DURATION = 3.0  # seconds of each paced run
-DOMAIN_ID = 75  # inside the msgs/bag range 60..79, unused by the tests
 CABLES, SLIDERS, SPRINGS = ["a1", "b1", "a2", "b2"], ["slider1", "slider2"], ["spring1", "spring2"]
 
 
@@ -65,9 +67,43 @@ def schedule(mix, scale: float, duration: float) -> list[tuple[float, str, bytes
     """Every message of ``duration`` seconds at ``scale`` times the rates, in time order."""
     events = []
     for topic, rate, message in mix:
-        data, period = serialize(message), 1.0 / (rate * scale)
-        events += [(k * period, topic, data) for k in range(int(duration / period))]
+        data, n = serialize(message), round(duration * rate * scale)
+        events += [(k / (rate * scale), topic, data) for k in range(n)]
     return sorted(events, key=lambda e: e[0])
+
+
+# --- 1. and 2.: the writer alone ----------------------------------------------------------------
+
+def sustained(events, directory: Path) -> float:
+    payload = sum(len(d) for _, _, d in events) / 1e6
+    n = len(events)
+    start = time.perf_counter()
+    bare_file = open(directory / "bare.mcap", "wb")
+    bare = Writer(bare_file, chunk_size=1 << 20, compression=CompressionType.ZSTD)
+    bare.start("ros2", "bench")
+    channels = {}
+    for topic in dict.fromkeys(t for _, t, _ in events):
+        s = schema(T.topic(topic).type)
+        channels[topic] = bare.register_channel(
+            topic, "cdr", bare.register_schema(s.name, s.encoding, s.data))
+    for k, (_, topic, data) in enumerate(events):
+        bare.add_message(channels[topic], k, data, k)
+    bare.finish()
+    bare_file.close()
+    theirs = time.perf_counter() - start
+
+    start = time.perf_counter()
+    writer = BagWriter(directory, "sustained", queue_size=n + 1)
+    for k, (_, topic, data) in enumerate(events):
+        writer.write(topic, data, k, k)
+    stats = writer.close()
+    ours = time.perf_counter() - start
+    assert stats.dropped == 0 and stats.message_count == n
+    ratio = theirs / ours
+    print(f"  bare mcap Writer (baseline) {n / theirs:9.0f} msg/s  {payload / theirs:6.2f} MB/s")
+    print(f"  BagWriter                   {n / ours:9.0f} msg/s  {payload / ours:6.2f} MB/s")
+    print(f"  ratio BagWriter / bare mcap: {ratio:.2f}   (target >= 0.7)")
+    return ratio
 
 
 def paced(events, directory: Path, label: str) -> None:
@@ -81,123 +117,123 @@ def paced(events, directory: Path, label: str) -> None:
     fed = time.perf_counter()
     stats = writer.close()
     closed = time.perf_counter()
-    size = stats.bytes_written / 1e6
-    print(f"  {label:<14} offered {len(events) / (fed - start):9.0f} msg/s "
-          f"({size / (fed - start):5.2f} MB/s in file)   written {stats.message_count:7d}   "
-          f"dropped {stats.dropped:5d}   close {1e3 * (closed - fed):6.1f} ms")
+    print(f"  {label:<10} offered {len(events) / (fed - start):8.0f} msg/s   written "
+          f"{stats.message_count:7d} of {len(events):7d}   dropped {stats.dropped:5d}   "
+          f"close {1e3 * (closed - fed):6.1f} ms")
 
 
-def sustained(events, directory: Path) -> None:
-    payload = sum(len(d) for _, _, d in events) / 1e6
-    writer = BagWriter(directory, "sustained", queue_size=len(events) + 1)
-    start = time.perf_counter()
-    for k, (_, topic, data) in enumerate(events):
-        writer.write(topic, data, k, k)
-    stats = writer.close()
-    ours = time.perf_counter() - start
-    assert stats.dropped == 0
-
-    start = time.perf_counter()
-    with open(directory / "bare.mcap", "wb") as f:
-        bare = Writer(f, chunk_size=1 << 20, compression=CompressionType.ZSTD)
-        bare.start("ros2", "bench")
-        channels = {}
-        for topic in dict.fromkeys(t for _, t, _ in events):
-            s = schema(T.topic(topic).type)
-            channels[topic] = bare.register_channel(
-                topic, "cdr", bare.register_schema(s.name, s.encoding, s.data))
-        for k, (_, topic, data) in enumerate(events):
-            bare.add_message(channels[topic], k, data, k)
-        bare.finish()
-    theirs = time.perf_counter() - start
-    n = len(events)
-    print(f"  BagWriter      {n / ours:9.0f} msg/s  {payload / ours:6.2f} MB/s (CDR payload)")
-    print(f"  bare mcap      {n / theirs:9.0f} msg/s  {payload / theirs:6.2f} MB/s")
-    print(f"  ratio BagWriter / bare mcap: {theirs / ours:.2f}")
-
+# --- 3.: across processes -----------------------------------------------------------------------
 
 PUBLISHER = textwrap.dedent("""
+    # The suite's side: one process publishing the mix tick by tick (the driver publishes its
+    # topics in bursts at each tick), pre-serialized (raw) so that the publisher itself keeps up.
     import json, os, sys, time
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     import rclpy
     from rclpy.context import Context
     from rclpy.node import Node
     sys.path.insert(0, os.path.dirname(sys.argv[1]))
-    from bench_recorder import suite_mix
+    from bench_recorder import schedule, suite_mix
     from msgs_py import topics as T
 
-    scale, duration = float(sys.argv[2]), float(sys.argv[3])
+    scale, duration, domain, wanted = float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
     context = Context()
-    rclpy.init(context=context, domain_id=int(sys.argv[4]))
-    node = Node("bench_publisher", context=context)
+    rclpy.init(args=[], context=context, domain_id=domain)
+    node = Node("bench_suite", context=context)
     mix = suite_mix()
     pubs = {t: node.create_publisher(T.topic(t).msg_class, t, T.topic(t).qos) for t, _, _ in mix}
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and not all(p.get_subscription_count()
-                                                  for p in pubs.values()):
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and not all(
+            any(i.node_name == wanted for i in node.get_subscriptions_info_by_topic(t))
+            and p.get_subscription_count() for t, p in pubs.items()):
         time.sleep(0.01)
-    events = sorted(((k / (rate * scale), t, m) for t, rate, m in mix
-                     for k in range(int(duration * rate * scale))), key=lambda e: e[0])
+    time.sleep(0.2)
+    events = schedule(mix, scale, duration)
+    sent = {t: 0 for t in pubs}
+    tick = 0.001
     start = time.perf_counter()
-    for offset, topic, message in events:
-        while time.perf_counter() - start < offset:
-            pass
-        pubs[topic].publish(message)
+    i, n = 0, len(events)
+    while i < n:
+        now = time.perf_counter() - start
+        while i < n and events[i][0] <= now:
+            _, topic, data = events[i]
+            pubs[topic].publish(data)
+            sent[topic] += 1
+            i += 1
+        pause = tick - ((time.perf_counter() - start) % tick)
+        time.sleep(pause)
     elapsed = time.perf_counter() - start
-    print(json.dumps({"published": len(events), "seconds": elapsed}), flush=True)
-    time.sleep(1.0)
+    for p in pubs.values():
+        p.wait_for_all_acked(rclpy.duration.Duration(seconds=5))
+    print(json.dumps({"sent": sent, "seconds": elapsed}), flush=True)
+    node.destroy_node()
     rclpy.shutdown(context=context)
 """)
 
 
-def end_to_end(scale: float, directory: Path, label: str) -> None:
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
+def _hog(stop) -> None:
+    x = 0
+    while not stop.is_set():
+        for _ in range(100_000):
+            x = (x * 1103515245 + 12345) & 0x7FFFFFFF
 
-    from cableloop_ros.bag.recorder import Recorder
 
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    context = Context()
-    rclpy.init(context=context, domain_id=DOMAIN_ID)
+def across_processes(scale: float, directory: Path, label: str, hogs: int = 0) -> dict:
+    from cableloop_ros.recorder_process import RecorderProcess
+    from cableloop_ros.suite import DomainLease
+
+    lease = DomainLease()
+    stop = mp.Event()
+    hog_procs = [mp.Process(target=_hog, args=(stop,), daemon=True) for _ in range(hogs)]
     try:
-        recorder = Recorder(directory, label, context=context,
-                            topics=[T.topic(t) for t, _, _ in suite_mix()])
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(recorder)
-        with subprocess.Popen([sys.executable, "-c", PUBLISHER, __file__, str(scale),
-                               str(DURATION), str(DOMAIN_ID)], stdout=subprocess.PIPE,
-                              text=True) as child:
-            while child.poll() is None:
-                executor.spin_once(timeout_sec=0.01)
-            report = json.loads(child.stdout.read().strip().splitlines()[-1])
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
-        stats = recorder.close()
-        recorder.destroy_node()
+        recorder = RecorderProcess(lease.domain_id, directory, label).start()
+        for proc in hog_procs:
+            proc.start()
+        child = subprocess.run([sys.executable, "-c", PUBLISHER, __file__, str(scale),
+                                str(DURATION), str(lease.domain_id), "cableloop_recorder"],
+                               capture_output=True, text=True, timeout=120)
+        if child.returncode:
+            raise RuntimeError(child.stderr[-2000:])
+        report = json.loads(child.stdout.strip().splitlines()[-1])
+        stats = recorder.stop(idle=1.0)
     finally:
-        rclpy.shutdown(context=context)
-    rate = report["published"] / report["seconds"]
-    print(f"  {label:<14} published {rate:9.0f} msg/s   recorded {stats.message_count:7d} of "
-          f"{report['published']:7d}   lost {report['published'] - stats.message_count:6d}   "
-          f"writer dropped {stats.dropped}")
+        stop.set()
+        for proc in hog_procs:
+            proc.join(5)
+        lease.release()
+    sent = report["sent"]
+    recorded = stats["topic_counts"] if stats else {}
+    published = sum(sent.values())
+    got = sum(min(recorded.get(t, 0), n) for t, n in sent.items())
+    lost = {t: n - recorded.get(t, 0) for t, n in sent.items() if recorded.get(t, 0) < n}
+    info = bag_info(directory / label)  # the bag as written: the count a reader finds
+    print(f"  {label:<16} published {published:7d} ({published / report['seconds']:7.0f} msg/s)"
+          f"   recorded {got:7d}   in the bag {info.message_count:7d}   lost "
+          f"{published - got:5d} ({100.0 * (published - got) / published:.2f} %)   "
+          f"ratio {got / published:.4f}   writer dropped {stats['dropped'] if stats else '?'}"
+          + (f"   lost per topic {lost}" if lost else ""))
+    return {"published": published, "recorded": got}
 
 
 def main() -> None:
     mix = suite_mix()
     base = sum(rate for _, rate, _ in mix)
     work = Path(tempfile.mkdtemp(prefix="bench_recorder_"))
+    cores = os.cpu_count() or 1
     try:
-        print(f"suite mix: {len(mix)} topics, {base} msg/s at 1x")
-        print("1. BagWriter fed in real time")
+        print(f"suite mix: {len(mix)} topics, {base} msg/s at 1x, {10 * base} at 10x; "
+              f"{cores} cores")
+        print("1. BagWriter sustained vs bare mcap (10 s of the 10x mix, unpaced)")
+        sustained(schedule(mix, 10, 10.0), work)
+        print("2. BagWriter fed in real time")
         for scale in (1, 10):
             paced(schedule(mix, scale, DURATION), work, f"{scale}x_rates")
-        print("2. BagWriter sustained vs bare mcap (10 s of the 10x mix, unpaced)")
-        sustained(schedule(mix, 10, 10.0), work)
-        print("3. Recorder node end to end (publisher in another process)")
-        for scale in (1, 10):
-            end_to_end(scale, work, f"ros_{scale}x")
+        print("3. Across processes: suite-like publisher process -> recorder process "
+              "(baseline: what was published)")
+        across_processes(1, work, "ros_1x")
+        across_processes(10, work, "ros_10x")
+        across_processes(1, work, f"ros_1x_{cores}hogs", hogs=cores)
+        across_processes(10, work, f"ros_10x_{cores}hogs", hogs=cores)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

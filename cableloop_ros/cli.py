@@ -35,9 +35,12 @@ def add_suite_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="mechanism override, e.g. --set preload=30 (repeatable)")
     p.add_argument("--domain-id", type=int, help="ROS domain id (default $ROS_DOMAIN_ID or 0)")
-    p.add_argument("--bag", default="bags", help="directory for the recorded bag (default bags/)")
+    p.add_argument("--bag", default="bags", help="parent directory of the recorded bag <run-id>/ "
+                                               "(default bags/; -o names the bag itself)")
     p.add_argument("--no-bag", action="store_true", help="do not record")
     p.add_argument("--run-id", help="name of the bag directory (default run_<date>-<time>)")
+    from .bag.options import add_recording_options
+    add_recording_options(p)
 
 
 def default_params_file() -> str | None:
@@ -54,12 +57,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .suite import Suite, SuiteConfig, install_signal_handlers
     from .summary import RunData, summarise, write_figure
 
+    from .bag.options import recording_options
+
     mode = "lockstep" if args.fast else "realtime"
     nodes = ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
     params = args.params or default_params_file()
+    recording = recording_options(args)
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=params, mode=mode, domain_id=_domain(args), bag_dir=args.bag,
-                              run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)}))
+                              run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)},
+                              recording=recording))
     mech = suite.mech
     suite.start()
     try:

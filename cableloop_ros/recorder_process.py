@@ -15,13 +15,16 @@ class RecorderProcess:
     """Start with :meth:`start` (returns once the recorder is subscribed), stop with :meth:`stop`
     (returns once the bag is closed, with the writer's statistics)."""
 
-    def __init__(self, domain_id: int, bag_dir: str | os.PathLike[str], run_id: str | None = None,
-                 metadata: Mapping[str, Any] | None = None):
+    def __init__(self, domain_id: int, bag_dir: str | os.PathLike[str] | None = None,
+                 run_id: str | None = None, metadata: Mapping[str, Any] | None = None,
+                 options: Any = None):
         self.domain_id = int(domain_id)
-        self.bag_dir = str(bag_dir)
+        self.bag_dir = None if bag_dir is None else str(bag_dir)
         self.run_id = run_id
         self.metadata = dict(metadata or {})
+        self.options = options  # a cableloop_ros.bag.options.RecordingOptions, or None
         self.bag_path: Path | None = None
+        self.topics: list[str] = []  # the topics it records (known once started)
         self.stats: dict[str, Any] | None = None
         self._proc: mp.Process | None = None
         self._conn: Any = None
@@ -34,7 +37,8 @@ class RecorderProcess:
         ctx = mp.get_context("spawn")  # never fork a process that runs DDS threads
         parent, child = ctx.Pipe()
         self._proc = ctx.Process(target=_child_main, name="cableloop-recorder", daemon=True,
-                                 args=(self.domain_id, self.bag_dir, self.run_id, self.metadata, child))
+                                 args=(self.domain_id, self.bag_dir, self.run_id, self.metadata,
+                                       self.options, child))
         self._proc.start()
         child.close()
         self._conn = parent
@@ -45,7 +49,8 @@ class RecorderProcess:
         if kind != "ready":
             self._proc.join(5.0)
             raise RuntimeError(f"the recorder process failed to start: {value}")
-        self.bag_path = Path(value)
+        self.bag_path = Path(value["path"])
+        self.topics = list(value["topics"])
         return self
 
     def stop(self, idle: float = 0.3, timeout: float = 30.0) -> dict[str, Any] | None:
@@ -73,13 +78,16 @@ class RecorderProcess:
             self._proc.join(5.0)
 
 
-def _child_main(domain_id: int, bag_dir: str, run_id: str | None, metadata: dict[str, Any], conn: Any) -> None:
+def _child_main(domain_id: int, bag_dir: str | None, run_id: str | None, metadata: dict[str, Any],
+                options: Any, conn: Any) -> None:
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from .bag.transport import use_fastdds_profile
+    use_fastdds_profile()
     stop = {"requested": False, "idle": 0.3}
 
     def on_signal(signum: int, frame: Any) -> None:
@@ -87,21 +95,23 @@ def _child_main(domain_id: int, bag_dir: str, run_id: str | None, metadata: dict
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=[], context=ctx, domain_id=domain_id,
+               signal_handler_options=SignalHandlerOptions.NO)
     try:
         from .bag.recorder import Recorder
-        rec = Recorder(bag_dir, run_id, metadata, context=ctx)
+        rec = Recorder(bag_dir, run_id, metadata, context=ctx, options=options)
     except Exception as exc:  # noqa: BLE001 - reported to the parent
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
         rclpy.shutdown(context=ctx)
         return
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(rec)
-    conn.send(("ready", str(rec.bag_path)))
+    conn.send(("ready", {"path": str(rec.bag_path), "topics": rec.topics}))
     seen, last_change = -1, time.monotonic()
     try:
-        while True:
-            executor.spin_once(timeout_sec=0.01)
+        while ctx.ok():
+            # take what arrived from every subscription, then sleep a little: no executor (see
+            # Recorder.poll); 1 ms between polls is a few dozen messages per topic at 10x
+            if not rec.poll():
+                time.sleep(0.001)
             if conn.poll():
                 try:
                     kind, value = conn.recv()
@@ -117,14 +127,14 @@ def _child_main(domain_id: int, bag_dir: str, run_id: str | None, metadata: dict
                 break
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
+    rec.poll()  # what arrived during the last check
     stats = rec.close()
-    executor.remove_node(rec)
     rec.destroy_node()
-    executor.shutdown(timeout_sec=1.0)
     rclpy.shutdown(context=ctx)
     try:
         conn.send(("closed", {"path": str(stats.path), "message_count": stats.message_count,
                               "dropped": stats.dropped, "bytes_written": stats.bytes_written,
-                              "topic_counts": dict(stats.topic_counts)}))
+                              "topic_counts": dict(stats.topic_counts),
+                              "files": [str(f) for f in stats.files]}))
     except (BrokenPipeError, OSError):
         pass

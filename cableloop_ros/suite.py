@@ -121,6 +121,7 @@ class SuiteConfig:
     bag_dir: str | None = None  # recorder's bag directory (bags/)
     run_id: str | None = None
     metadata: Mapping[str, Any] = field(default_factory=dict)  # extra run metadata for the bag
+    recording: Any = None  # bag.options.RecordingOptions: -o, splitting, topics, compression
 
 
 class Suite:
@@ -161,6 +162,8 @@ class Suite:
         if self.context is not None:
             return self
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        from .bag.transport import use_fastdds_profile
+        use_fastdds_profile()  # shared-memory room so the recorder loses nothing at high rates
         if self.domain_id is None:
             self._lease = DomainLease()
             self.domain_id = self._lease.domain_id
@@ -216,16 +219,16 @@ class Suite:
                 "overrides": dict(self.overrides), "mode": cfg.mode,
                 "params_file": Path(cfg.params_file).read_text() if cfg.params_file else "",
                 **dict(cfg.metadata)}
-        self.recorder = RecorderProcess(self.domain_id, cfg.bag_dir or "bags", cfg.run_id, meta).start()
+        self.recorder = RecorderProcess(self.domain_id, cfg.bag_dir or "bags", cfg.run_id, meta,
+                                        cfg.recording).start()
 
     def _wait_for_recorder(self, timeout: float = 10.0) -> None:
         """Until the recorder's subscriptions are matched by the suite's publishers."""
-        from msgs_py import topics
         probe = next(iter(self.nodes.values()), None)
         if probe is None:
             return
         deadline = time.monotonic() + timeout
-        wanted = [t.name for t in (topics.JOINT_STATES, topics.SLIDER_SETPOINTS, topics.DIAGNOSTICS)]
+        wanted = list(self.recorder.topics)  # every topic it records (--topics/--exclude)
         while time.monotonic() < deadline:
             if all(any(i.node_name == "cableloop_recorder" for i in probe.get_subscriptions_info_by_topic(n))
                    for n in wanted):

@@ -52,10 +52,13 @@ def run_teleop(args: argparse.Namespace) -> int:
     from .probe import Probe
     from .suite import Suite, SuiteConfig, install_signal_handlers
 
+    from .bag.options import recording_options
+
     nodes = [] if args.attach else ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=args.params or default_params_file(), mode="realtime",
-                              domain_id=_domain(args), bag_dir=args.bag, metadata={"goal_source": "teleop"}))
+                              domain_id=_domain(args), bag_dir=args.bag, metadata={"goal_source": "teleop"},
+                              recording=recording_options(args)))
     suite.start()
     probe = suite.add_node(Probe(context=suite.context))
     keys = KeyMap(suite.mech.dof, args.speed)

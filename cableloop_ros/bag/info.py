@@ -170,7 +170,7 @@ def format_info(info: BagInfo) -> str:
                                   else "none (read from the MCAP file)"),
         f"Written by:        {info.library or 'unknown'}",
         f"Mechanism:         {info.mechanism or 'unknown'}",
-        f"Start:             {info.start_ns / 1e9:.9f} s",
+        f"Start:             {info.start_ns // 10**9}.{info.start_ns % 10**9:09d} s",
         f"Duration:          {info.duration_ns / 1e9:.3f} s",
         f"Messages:          {info.message_count}",
         f"Status:            {status}" + (" (cut short)" if info.cut_short and info.status

@@ -484,7 +484,7 @@ class McapFileReader:
             damage = Damage(self.path, pos, stop, 1 if opcode == 0x06 else 0,
                             chunk_head[0] if chunk_head else last_ns,
                             chunk_head[1] if chunk_head else None,
-                            self._following_index_count(mm, end, stop) if chunk_head else None,
+                            self._following_index_count(mm, end, size) if chunk_head else None,
                             problem)
             report.damage.append(damage)
             report.chunks += damage.chunks

@@ -1,4 +1,7 @@
-"""Recorder: an rclpy node that records every contract topic into a rosbag2 MCAP bag.
+"""Recorder: an rclpy node that records the suite's topics into a rosbag2 MCAP bag.
+
+The topics are those :mod:`msgs_py.topics` defines (:func:`~.options.suite_topics`: a topic
+added there is recorded without an edit here), narrowed by ``--topics``/``--exclude``.
 
 Subscriptions are raw (the CDR bytes are stored without deserialising). Log time is the
 middleware's receive time of the message, publish time its source timestamp (both system
@@ -16,8 +19,9 @@ from rclpy.context import Context
 from rclpy.node import Node
 
 from msgs_py.qos import recording_qos
-from msgs_py.topics import ALL_TOPICS, Topic
+from msgs_py.topics import Topic
 
+from .options import RecordingOptions, suite_topics
 from .writer import CABLELOOP_RECORD, BagWriter, WriteStats, software_version
 
 #: Messages taken from one subscription per callback, beyond the one the executor delivered.
@@ -26,16 +30,27 @@ DRAIN_LIMIT = 256
 
 class Recorder(Node):
     """Records ``topics`` (default: every msgs_py topic, /diagnostics, /clock and /rosout)
-    into ``<bag_dir>/<run_id>/``. ``metadata`` (e.g. ``mechanism``, ``mechanism_config``,
-    ``parameters``) is stored in the bag's ``cableloop`` record together with the software
-    version, so a run can be reproduced from its bag."""
+    into ``<bag_dir>/<run_id>/``, or into ``options.output``. ``metadata`` (e.g.
+    ``mechanism``, ``mechanism_config``, ``parameters``) is stored in the bag's ``cableloop``
+    record together with the software version, so a run can be reproduced from its bag.
+    ``options`` (:class:`~.options.RecordingOptions`) selects topics, splitting and
+    compression; other keyword arguments go to :class:`~.writer.BagWriter`."""
 
-    def __init__(self, bag_dir: str | Path, run_id: str | None = None,
+    def __init__(self, bag_dir: str | Path | None = None, run_id: str | None = None,
                  metadata: Mapping[str, Any] | None = None, *, context: Context | None = None,
-                 node_name: str = "cableloop_recorder", topics: Iterable[Topic] = ALL_TOPICS,
-                 **writer_options: Any) -> None:
-        super().__init__(node_name, context=context)
-        self.writer = BagWriter(bag_dir, run_id, **writer_options)
+                 node_name: str = "cableloop_recorder", topics: Iterable[Topic] | None = None,
+                 options: RecordingOptions | None = None, **writer_options: Any) -> None:
+        # no parameter services: the recorder process takes messages without spinning (poll)
+        super().__init__(node_name, context=context, start_parameter_services=False)
+        options = options or RecordingOptions()
+        topics = options.select(suite_topics() if topics is None else topics)
+        writer_options = {**options.writer_options(), **writer_options}
+        if options.output is not None:
+            self.writer = BagWriter(output=options.output, **writer_options)
+        else:
+            self.writer = BagWriter("bags" if bag_dir is None else bag_dir, run_id,
+                                    **writer_options)
+        self.topics = [t.name for t in topics]
         self.writer.add_metadata(CABLELOOP_RECORD, {
             **(metadata or {}), "software_version": software_version(),
             "run_id": self.writer.run_id})
@@ -46,6 +61,7 @@ class Recorder(Node):
                                                  partial(self._on_message, entry),
                                                  recording_qos(entry.qos), raw=True)
             for entry in topics}
+        self._polled = [(entry, self._subscriptions_by_topic[entry.name]) for entry in topics]
 
     @property
     def bag_path(self) -> Path:
@@ -67,6 +83,36 @@ class Recorder(Node):
             if taken is None:
                 break
             self._record(entry.name, *taken)
+
+    def poll(self, limit: int = 4096) -> int:
+        """Take every message waiting on every subscription (at most ``limit`` each) and record
+        it; returns how many. The recorder process calls this in a loop instead of spinning an
+        executor: an rclpy executor rebuilds its wait set and dispatches one callback per
+        wake-up, which cost ~50-80 us a message here, too much for 50 000 messages/s on a
+        small machine; a take is a few microseconds, and the middleware's reader histories
+        (:data:`msgs_py.qos.RECORDER_DEPTH`) hold what arrives between two polls."""
+        if self._stats is not None:
+            return 0
+        total = 0
+        now = time.time_ns
+        for entry, subscription in self._polled:
+            handle, msg_type = subscription.handle, subscription.msg_type
+            batch = []
+            with handle:
+                take = handle.take_message
+                for _ in range(limit):
+                    taken = take(msg_type, True)
+                    if taken is None:
+                        break
+                    data, info = taken
+                    log_ns = info.get("received_timestamp") or now()
+                    batch.append((data, log_ns, info.get("source_timestamp") or log_ns))
+            if batch:
+                if entry.name not in self._offers_known:
+                    self._register(entry)
+                self.writer.write_batch(entry.name, batch)
+                total += len(batch)
+        return total
 
     def _record(self, topic: str, data: bytes, info: Mapping[str, Any]) -> None:
         log_ns = info.get("received_timestamp") or time.time_ns()

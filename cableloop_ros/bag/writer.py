@@ -54,12 +54,8 @@ def software_version() -> str:
 
 
 def library_string() -> str:
-    """The MCAP header's library field."""
-    try:
-        mcap_version = version("mcap")
-    except PackageNotFoundError:
-        mcap_version = "unknown"
-    return f"cableloop/{software_version()} (mcap-python/{mcap_version})"
+    """The MCAP header's library field (the file is written by our own encoder, mcap_write)."""
+    return f"cableloop/{software_version()}"
 
 
 def default_run_id() -> str:
@@ -270,31 +266,48 @@ class BagWriter:
             spec = self._specs[topic]
         with self._lock:
             self._check_open()
-            if self._waiting >= self._queue_size:
-                self._dropped += 1
-                return False
+            return self._add(spec, data, log_time_ns,
+                             log_time_ns if publish_time_ns is None else publish_time_ns)
+
+    def write_batch(self, topic: str, items: Sequence[tuple[bytes, int, int]]) -> int:
+        """Add several serialized messages of one topic, ``(data, log_ns, publish_ns)`` each,
+        under one lock (the recorder's bulk path); returns how many were accepted."""
+        spec = self._specs.get(topic)
+        if spec is None:
+            self.register_topic(topic)
+            spec = self._specs[topic]
+        with self._lock:
+            self._check_open()
+            add = self._add
+            return sum(add(spec, data, log_ns, publish_ns) for data, log_ns, publish_ns in items)
+
+    def _add(self, spec: TopicSpec, data: bytes, log_time_ns: int, publish_time_ns: int) -> bool:
+        """One message into the current chunk (the lock is held)."""
+        topic = spec.name
+        if self._waiting >= self._queue_size:
+            self._dropped += 1
+            return False
+        current = self._files[-1]
+        if current.count and self._must_split(current, log_time_ns):
+            self._split()
             current = self._files[-1]
-            if current.count and self._must_split(current, log_time_ns):
-                self._split()
-                current = self._files[-1]
-            channel = current.channels.get(topic)
-            if channel is None:
-                channel = self._open_channel(current, spec)
-            sequence = self._sequence[topic] = (self._sequence.get(topic, 0) + 1) & 0xFFFFFFFF
-            chunk = self._chunk
-            if not chunk.count:
-                chunk.opened = time.monotonic()
-            chunk.add(channel, sequence, log_time_ns,
-                      log_time_ns if publish_time_ns is None else publish_time_ns, data)
-            self._counts[topic] = self._counts.get(topic, 0) + 1
-            current.count += 1
-            if current.start_ns is None or log_time_ns < current.start_ns:
-                current.start_ns = log_time_ns
-            if log_time_ns > current.end_ns:
-                current.end_ns = log_time_ns
-            self._waiting += 1
-            if len(chunk.buffer) >= self._chunk_size:
-                self._close_chunk()
+        channel = current.channels.get(topic)
+        if channel is None:
+            channel = self._open_channel(current, spec)
+        sequence = self._sequence[topic] = (self._sequence.get(topic, 0) + 1) & 0xFFFFFFFF
+        chunk = self._chunk
+        if not chunk.count:
+            chunk.opened = time.monotonic()
+        chunk.add(channel, sequence, log_time_ns, publish_time_ns, data)
+        self._counts[topic] = self._counts.get(topic, 0) + 1
+        current.count += 1
+        if current.start_ns is None or log_time_ns < current.start_ns:
+            current.start_ns = log_time_ns
+        if log_time_ns > current.end_ns:
+            current.end_ns = log_time_ns
+        self._waiting += 1
+        if len(chunk.buffer) >= self._chunk_size:
+            self._close_chunk()
         return True
 
     def write_message(self, topic: str, message: Any, log_time_ns: int,
