@@ -104,6 +104,7 @@ class _FileTotals:
     channels: dict[str, int] = field(default_factory=dict)  # topic -> channel id in this file
     schemas: dict[str, int] = field(default_factory=dict)  # type -> schema id in this file
     bytes_estimate: float = 0.0  # of the chunks handed to the writer thread (compressed guess)
+    closing_bytes: int = 4096  # what finishing adds: schemas and channels again, indexes, records
 
     def entry(self) -> FileEntry:
         start = self.start_ns or 0
@@ -366,7 +367,9 @@ class BagWriter:
                 and log_ns - current.start_ns >= self.max_bag_duration_ns:
             return True
         if self.max_bag_size:
-            estimate = current.bytes_estimate + len(self._chunk.buffer) * self._ratio
+            chunk = self._chunk
+            estimate = current.bytes_estimate + len(chunk.buffer) * self._ratio \
+                + 16 * chunk.count + current.closing_bytes  # 16: a message index entry
             return estimate >= self.max_bag_size
         return False
 
@@ -390,7 +393,9 @@ class BagWriter:
         if schema_id is None:
             schema_id = current.schemas[spec.schema.name] = len(current.schemas) + 1
             self._work.append(("schema", index, schema_id, spec.schema))
+            current.closing_bytes += len(spec.schema.data) + len(spec.schema.name) + 40
         channel = current.channels[spec.name] = len(current.channels) + 1
+        current.closing_bytes += len(spec.offered_qos_profiles) + len(spec.name) + 200
         self._work.append(("channel", index, channel, spec, schema_id))
         return channel
 
