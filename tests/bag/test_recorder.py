@@ -97,3 +97,60 @@ def test_recorder_stores_offered_qos_and_run_metadata(ros_context, tmp_path):
     assert info.mechanism == "planar_nonsymmetric" and info.status == "closed"
     assert yaml.safe_load(info.run_metadata["mechanism_config"]) == {"half_side": 0.25}
     assert info.run_metadata["run_id"] == "qos" and info.run_metadata["software_version"]
+
+
+def test_recorder_poll_takes_without_an_executor(ros_context, tmp_path):
+    """The recorder process's path: ``poll`` takes what arrived, no executor spins."""
+    context = ros_context()
+    recorder = Recorder(tmp_path, "poll", context=context, topics=[T.JOINT_STATES, T.GOAL])
+    talker = Node("poll_talker", context=context)
+    pubs = {t.name: talker.create_publisher(t.msg_class, t.name, t.qos)
+            for t in (T.JOINT_STATES, T.GOAL)}
+    deadline = time.monotonic() + 20
+    while not all(p.get_subscription_count() for p in pubs.values()) \
+            and time.monotonic() < deadline:
+        time.sleep(0.01)
+    sent = [(T.JOINT_STATES.name if k % 4 else T.GOAL.name, k) for k in range(400)]
+    for topic, k in sent:
+        pubs[topic].publish(sample(topic, k))
+    got = 0
+    while got < len(sent) and time.monotonic() < deadline:
+        got += recorder.poll()
+        time.sleep(0.001)
+    stats = recorder.close()
+    recorder.destroy_node()
+    assert (got, stats.message_count, stats.dropped) == (400, 400, 0)
+    assert stats.topic_counts == {T.JOINT_STATES.name: 300, T.GOAL.name: 100}
+    mine = [(m.topic, m.message) for m in iter_decoded(stats.path)]
+    assert [m for t, m in mine if t == T.GOAL.name] == [
+        published(sample(T.GOAL.name, k)) for t, k in sent if t == T.GOAL.name]
+
+
+def test_suite_records_with_the_recording_options(tmp_path):
+    """What `cableloop run -o NAME --max-bag-duration S --exclude T --chunk-compression lz4`
+    asks: the bag is NAME itself, split, without T, lz4 chunks, opened by rosbags."""
+    from cableloop_ros.bag.options import RecordingOptions
+    from cableloop_ros.suite import Suite, SuiteConfig
+    options = RecordingOptions(output=str(tmp_path / "named"), max_bag_duration=0.2,
+                               exclude=(T.MARKERS.name,), compression="lz4")
+    suite = Suite(SuiteConfig(nodes=("kinematics", "driver", "monitor", "recorder"),
+                              mode="lockstep", recording=options))
+    suite.start()
+    try:
+        assert T.MARKERS.name not in suite.recorder.topics
+        assert T.JOINT_STATES.name in suite.recorder.topics
+        for _ in range(5):
+            suite.advance(0.2)
+            time.sleep(0.05)  # some wall time: the split follows the recorder's clock
+    finally:
+        suite.stop()
+    bag = tmp_path / "named"
+    assert suite.bag_path == bag
+    info = bag_info(bag)
+    assert len(info.files) >= 2 and info.files[0].name == "named_0.mcap" and not info.problems
+    assert info.topic(T.MARKERS.name) is None and info.topic(T.JOINT_STATES.name).message_count
+    theirs = read_with_rosbags(bag)
+    assert sum(len(v) for v in theirs.values()) == info.message_count
+    from mcap.reader import make_reader
+    with open(info.files[0], "rb") as f:
+        assert {c.compression for c in make_reader(f).get_summary().chunk_indexes} == {"lz4"}

@@ -178,3 +178,62 @@ def test_bad_replay_options(ros_context, timed_bag):
     assert parse_remaps(["/a:=/b", "/c:=/d"]) == {"/a": "/b", "/c": "/d"}
     with pytest.raises(InputError, match="FROM:=/TO"):
         parse_remaps(["/a=/b"])
+
+
+def test_cli_remap_gives_no_rcl_deprecation_warning(ros_context, timed_bag, monkeypatch,
+                                                    capfd):
+    """`--remap FROM:=TO` is ours: it must not reach rcl, which read it as a deprecated remap
+    rule of the replay node (a warning, and the rule applied to the node itself)."""
+    import argparse
+
+    from cableloop_ros.bag.cli import register_cli
+    path, _ = timed_bag
+    context = ros_context()
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(context.get_domain_id()))
+    argv = ["replay", str(path), "--rate", "50", "--topics", JOINT, "--remap",
+            f"{JOINT}:={REMAPPED}", "--wait-for-subscribers", "0"]
+    monkeypatch.setattr("sys.argv", ["cableloop", *argv])  # what rclpy.init() would parse
+    parser = argparse.ArgumentParser()
+    register_cli(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(argv)
+    assert args.func(args) == 0
+    err = capfd.readouterr().err
+    assert "deprecated" not in err and "remap rule" not in err
+
+
+def test_wait_for_subscribers_waits_for_the_match(ros_context, timed_bag):
+    """Before the first message the replayer waits until the publisher has matched every
+    subscription the ROS graph shows (a new participant's subscription included), and names
+    the topics it could not match in time."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    path, _ = timed_bag
+    context = ros_context()
+    node = Node("replayer_wait", context=context)
+    replayer = Replayer(node, path, topics=[JOINT])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+
+    def spin(seconds):
+        executor.spin_once(timeout_sec=seconds)
+    assert replayer.wait_for_subscribers(spin, timeout=1.0, settle=0.1) == []  # nobody there
+    peer = Context()  # another participant on the same domain: discovery over the middleware
+    rclpy.init(args=[], context=peer, domain_id=context.get_domain_id())
+    try:
+        listener = Node("late_listener", context=peer)
+        listener.create_subscription(T.JOINT_STATES.msg_class, JOINT, lambda m: None,
+                                     recording_qos(T.JOINT_STATES.qos))
+        # asks for transient-local from a volatile publisher: shown in the graph, never matched
+        picky = Node("picky_listener", context=peer)
+        picky.create_subscription(T.JOINT_STATES.msg_class, JOINT, lambda m: None, QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        deadline = time.monotonic() + 10
+        while node.count_subscribers(JOINT) < 2 and time.monotonic() < deadline:
+            spin(0.05)
+        assert node.count_subscribers(JOINT) == 2
+        assert replayer.wait_for_subscribers(spin, timeout=2.0, settle=0.2) == [JOINT]
+        assert replayer._publishers[JOINT].get_subscription_count() == 1  # the compatible one
+    finally:
+        rclpy.shutdown(context=peer)
