@@ -10,7 +10,9 @@ Every figure is printed against a baseline measured in the same run (no pass/fai
    the mix, tick by tick, through the middleware; the recorder runs in its own process
    (``RecorderProcess``, exactly as ``cableloop run`` starts it). Published vs recorded per
    topic: the baseline is what was published. Cases: 1x, 10x, and 1x with one CPU-bound
-   process per core competing (``os.cpu_count()``). Target: 0 lost in every case.
+   process per core competing (``os.cpu_count()``), with the middleware set up as the suite
+   sets it up (``cableloop_ros/bag/fastdds_profile.xml``); the 10x case also with Fast DDS's
+   default profile, for comparison. Target: 0 lost in every case with the suite's set-up.
 
 Run: ``.venv/bin/python benchmarks/bench_recorder.py`` (about 1.5 min on 2 cores).
 """
@@ -129,6 +131,8 @@ PUBLISHER = textwrap.dedent("""
     # topics in bursts at each tick), pre-serialized (raw) so that the publisher itself keeps up.
     import json, os, sys, time
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    from cableloop_ros.bag.transport import use_fastdds_profile
+    use_fastdds_profile()  # as Suite.start does (unless CABLELOOP_FASTDDS_PROFILE=0)
     import rclpy
     from rclpy.context import Context
     from rclpy.node import Node
@@ -178,10 +182,15 @@ def _hog(stop) -> None:
             x = (x * 1103515245 + 12345) & 0x7FFFFFFF
 
 
-def across_processes(scale: float, directory: Path, label: str, hogs: int = 0) -> dict:
+def across_processes(scale: float, directory: Path, label: str, hogs: int = 0,
+                     profile: bool = True) -> dict:
     from cableloop_ros.recorder_process import RecorderProcess
     from cableloop_ros.suite import DomainLease
 
+    saved = {k: os.environ.pop(k, None) for k in ("CABLELOOP_FASTDDS_PROFILE",
+                                                   "FASTRTPS_DEFAULT_PROFILES_FILE")}
+    if not profile:
+        os.environ["CABLELOOP_FASTDDS_PROFILE"] = "0"  # inherited by both processes
     lease = DomainLease()
     stop = mp.Event()
     hog_procs = [mp.Process(target=_hog, args=(stop,), daemon=True) for _ in range(hogs)]
@@ -201,6 +210,10 @@ def across_processes(scale: float, directory: Path, label: str, hogs: int = 0) -
         for proc in hog_procs:
             proc.join(5)
         lease.release()
+        for key, value in saved.items():
+            os.environ.pop(key, None)
+            if value is not None:
+                os.environ[key] = value
     sent = report["sent"]
     recorded = stats["topic_counts"] if stats else {}
     published = sum(sent.values())
@@ -230,6 +243,7 @@ def main() -> None:
             paced(schedule(mix, scale, DURATION), work, f"{scale}x_rates")
         print("3. Across processes: suite-like publisher process -> recorder process "
               "(baseline: what was published)")
+        across_processes(10, work, "ros_10x_dds_default", profile=False)
         across_processes(1, work, "ros_1x")
         across_processes(10, work, "ros_10x")
         across_processes(1, work, f"ros_1x_{cores}hogs", hogs=cores)

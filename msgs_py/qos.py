@@ -41,9 +41,11 @@ ROSOUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL,
                         lifespan=Duration(seconds=10))
 
-#: History depth of the recorder's subscriptions: 0.5 s of a topic at 10 kHz, so executor
-#: hiccups (and the GIL shared with the writer thread) do not overflow the reader history.
-RECORDER_DEPTH = 5000
+#: History depth of the recorder's subscriptions: 2 s of a topic at 10 kHz (the 1 kHz driver
+#: topics at 10x the suite's rates), so a recorder process descheduled on a busy machine does
+#: not overflow its reader histories (keep-last: the oldest would be lost). Memory grows only
+#: with what is actually waiting (a few hundred bytes a sample).
+RECORDER_DEPTH = 20000
 #: rosbag2's default publisher depth when the recorded history is unknown (Rosbag2QoS()).
 DEFAULT_REPLAY_DEPTH = 10
 

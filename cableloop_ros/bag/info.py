@@ -165,7 +165,7 @@ def format_info(info: BagInfo) -> str:
         f"Bag:               {info.path}",
         f"Files:             {files}",
         *[f"  {f.name}" for f in info.files if len(info.files) > 1],
-        f"Metadata:          " + (f"metadata.yaml version {info.metadata_version}"
+        "Metadata:          " + (f"metadata.yaml version {info.metadata_version}"
                                   if info.metadata_version is not None
                                   else "none (read from the MCAP file)"),
         f"Written by:        {info.library or 'unknown'}",

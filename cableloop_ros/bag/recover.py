@@ -62,9 +62,9 @@ def _last_status(metadata: list[Metadata]) -> str | None:
     return None
 
 
-def _read(path: Path, rewrite_to: Path | None) -> _FileContents:
+def _read(path: Path, rewrite_to: Path | None) -> tuple[_FileContents, McapFile | None]:
     """One pass over a file: what it holds; with ``rewrite_to``, its readable records copied
-    into a new, properly closed file."""
+    into a new file (still open: the caller adds the metadata records and finishes it)."""
     reader = McapFileReader(path)
     contents = _FileContents(path)
     out: McapFile | None = None
@@ -123,8 +123,7 @@ def _read(path: Path, rewrite_to: Path | None) -> _FileContents:
         if out is not None:
             out.abandon()
         raise
-    contents.out = out  # type: ignore[attr-defined]
-    return contents
+    return contents, out
 
 
 def _needs_rewrite(report: FileReport) -> bool:
@@ -165,11 +164,12 @@ def rebuild_metadata(path: BagLike) -> BagInfo:
     if bag.metadata is None and (bag.path / "metadata.yaml").is_file() and len(bag.files) == 1:
         bag = Bag(bag.path, bag.files, None)  # one file of a split bag named: that file alone
     report = ReadReport()
-    first = [_read(p, None) for p in bag.files]
+    first = [_read(p, None)[0] for p in bag.files]
     report.files = [c.report for c in first if c.report is not None]
     damage_text = report.describe_damage()
     previous = {c.path: _last_status(c.metadata) for c in first}
     final: list[_FileContents] = []
+    rewritten: dict[Path, McapFile] = {}  # original path -> its copy, to finish
     repaired = False
     for contents in first:
         assert contents.report is not None
@@ -180,14 +180,13 @@ def rebuild_metadata(path: BagLike) -> BagInfo:
         tmp = contents.path.with_name(f".{contents.path.name}.recovering")
         tmp.unlink(missing_ok=True)
         try:
-            copy = _read(contents.path, tmp)
-            out: McapFile = copy.out  # type: ignore[attr-defined]
+            copy, out = _read(contents.path, tmp)
+            assert out is not None
             for record in copy.metadata:
                 if record.name != ROSBAG2_RECORD:
                     out.metadata(record.name, record.metadata)
             final.append(copy)
-            # the rosbag2 record is written once every file is known (below)
-            copy.pending = out  # type: ignore[attr-defined]
+            rewritten[copy.path] = out  # the rosbag2 record once every file is known (below)
         except OSError as err:
             tmp.unlink(missing_ok=True)
             raise BagError(f"cannot rewrite {contents.path}: {err}") from None
@@ -198,7 +197,7 @@ def rebuild_metadata(path: BagLike) -> BagInfo:
     repair = f"dropped what was unreadable: {damage_text}" if damage_text else old_repair
     information = _information(final, status, repair)
     for contents in final:
-        out = getattr(contents, "pending", None)
+        out = rewritten.get(contents.path)
         if out is None:
             continue
         tmp = out.path

@@ -12,7 +12,7 @@ import pytest
 from mcap.reader import make_reader
 
 from cableloop_sim.errors import BagError
-from cableloop_ros.bag import bag_info, export_csv, iter_messages, rebuild_metadata
+from cableloop_ros.bag import bag_info, iter_messages, rebuild_metadata
 from cableloop_ros.bag.info import format_info
 
 from bag.helpers import read_with_mcap_ros2, read_with_rosbags

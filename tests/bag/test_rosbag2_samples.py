@@ -15,7 +15,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from cableloop_sim.errors import BagError
-from cableloop_ros.bag import bag_info, export_csv, iter_decoded, open_bag
+from cableloop_ros.bag import bag_info, iter_decoded, open_bag
 
 from bag.helpers import read_with_rosbags
 
