@@ -191,7 +191,7 @@ def test_cli_remap_gives_no_rcl_deprecation_warning(ros_context, timed_bag, monk
     context = ros_context()
     monkeypatch.setenv("ROS_DOMAIN_ID", str(context.get_domain_id()))
     argv = ["replay", str(path), "--rate", "50", "--topics", JOINT, "--remap",
-            f"{JOINT}:={REMAPPED}", "--wait-for-subscribers", "0"]
+            f"{JOINT}:={REMAPPED}"]
     monkeypatch.setattr("sys.argv", ["cableloop", *argv])  # what rclpy.init() would parse
     parser = argparse.ArgumentParser()
     register_cli(parser.add_subparsers(dest="command"))
