@@ -175,6 +175,15 @@ PUBLISHER = textwrap.dedent("""
 """)
 
 
+def _cpu_seconds(pid: int | None) -> float:
+    """User + system CPU time of a process (Linux /proc; 0 elsewhere)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 def _hog(stop) -> None:
     x = 0
     while not stop.is_set():
@@ -198,12 +207,14 @@ def across_processes(scale: float, directory: Path, label: str, hogs: int = 0,
         recorder = RecorderProcess(lease.domain_id, directory, label).start()
         for proc in hog_procs:
             proc.start()
+        cpu_before = _cpu_seconds(recorder.pid)
         child = subprocess.run([sys.executable, "-c", PUBLISHER, __file__, str(scale),
                                 str(DURATION), str(lease.domain_id), "cableloop_recorder"],
                                capture_output=True, text=True, timeout=120)
         if child.returncode:
             raise RuntimeError(child.stderr[-2000:])
         report = json.loads(child.stdout.strip().splitlines()[-1])
+        cpu = _cpu_seconds(recorder.pid) - cpu_before  # the recording, before the idle wait
         stats = recorder.stop(idle=1.0)
     finally:
         stop.set()
@@ -224,6 +235,7 @@ def across_processes(scale: float, directory: Path, label: str, hogs: int = 0,
           f"   recorded {got:7d}   in the bag {info.message_count:7d}   lost "
           f"{published - got:5d} ({100.0 * (published - got) / published:.2f} %)   "
           f"ratio {got / published:.4f}   writer dropped {stats['dropped'] if stats else '?'}"
+          f"   recorder CPU {1e6 * cpu / max(1, got):.0f} us/msg"
           + (f"   lost per topic {lost}" if lost else ""))
     return {"published": published, "recorded": got}
 

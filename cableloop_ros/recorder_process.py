@@ -106,12 +106,18 @@ def _child_main(domain_id: int, bag_dir: str | None, run_id: str | None, metadat
         return
     conn.send(("ready", {"path": str(rec.bag_path), "topics": rec.topics}))
     seen, last_change = -1, time.monotonic()
+    pause = 0.001
     try:
         while ctx.ok():
             # take what arrived from every subscription, then sleep a little: no executor (see
-            # Recorder.poll); 1 ms between polls is a few dozen messages per topic at 10x
-            if not rec.poll():
-                time.sleep(0.001)
+            # Recorder.poll). The pause grows to 10 ms while nothing arrives (an empty poll
+            # costs ~0.2 ms) and drops to 1 ms with traffic: 10 ms is 100 messages of a 10 kHz
+            # topic, against reader histories of msgs_py.qos.RECORDER_DEPTH.
+            if rec.poll():
+                pause = 0.001
+            else:
+                time.sleep(pause)
+                pause = min(0.01, pause * 1.5)
             if conn.poll():
                 try:
                     kind, value = conn.recv()
@@ -119,7 +125,7 @@ def _child_main(domain_id: int, bag_dir: str | None, run_id: str | None, metadat
                     kind, value = "stop", 0.0
                 if kind == "stop":
                     stop["requested"], stop["idle"] = True, float(value)
-            count = sum(rec.writer.counts.values())
+            count = rec.writer.accepted
             now = time.monotonic()
             if count != seen:
                 seen, last_change = count, now

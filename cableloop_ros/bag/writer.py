@@ -173,6 +173,7 @@ class BagWriter:
         self._records: dict[str, dict[str, str]] = {}  # metadata records, repeated in each file
         self._custom: dict[str, str] = {}
         self._counts: dict[str, int] = {}
+        self._accepted = 0
         self._files: list[_FileTotals] = []
         self._chunk = ChunkBuilder()
         self._waiting = 0  # messages accepted, not yet on disk
@@ -219,6 +220,11 @@ class BagWriter:
     def dropped(self) -> int:
         """Messages refused because too many were waiting for the disk."""
         return self._dropped
+
+    @property
+    def accepted(self) -> int:
+        """Messages accepted so far, all topics (cheap: no copy)."""
+        return self._accepted
 
     @property
     def counts(self) -> dict[str, int]:
@@ -301,6 +307,7 @@ class BagWriter:
             chunk.opened = time.monotonic()
         chunk.add(channel, sequence, log_time_ns, publish_time_ns, data)
         self._counts[topic] = self._counts.get(topic, 0) + 1
+        self._accepted += 1
         current.count += 1
         if current.start_ns is None or log_time_ns < current.start_ns:
             current.start_ns = log_time_ns
