@@ -22,6 +22,7 @@ import json
 import multiprocessing as mp
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -76,35 +77,56 @@ def schedule(mix, scale: float, duration: float) -> list[tuple[float, str, bytes
 
 # --- 1. and 2.: the writer alone ----------------------------------------------------------------
 
-def sustained(events, directory: Path) -> float:
-    payload = sum(len(d) for _, _, d in events) / 1e6
-    n = len(events)
+def _bare(events, path: Path) -> float:
+    """Seconds the mcap package's Writer takes for ``events`` (the baseline)."""
     start = time.perf_counter()
-    bare_file = open(directory / "bare.mcap", "wb")
-    bare = Writer(bare_file, chunk_size=1 << 20, compression=CompressionType.ZSTD)
-    bare.start("ros2", "bench")
-    channels = {}
-    for topic in dict.fromkeys(t for _, t, _ in events):
-        s = schema(T.topic(topic).type)
-        channels[topic] = bare.register_channel(
-            topic, "cdr", bare.register_schema(s.name, s.encoding, s.data))
-    for k, (_, topic, data) in enumerate(events):
-        bare.add_message(channels[topic], k, data, k)
-    bare.finish()
-    bare_file.close()
-    theirs = time.perf_counter() - start
+    with open(path, "wb") as f:
+        bare = Writer(f, chunk_size=1 << 20, compression=CompressionType.ZSTD)
+        bare.start("ros2", "bench")
+        channels = {}
+        for topic in dict.fromkeys(t for _, t, _ in events):
+            s = schema(T.topic(topic).type)
+            channels[topic] = bare.register_channel(
+                topic, "cdr", bare.register_schema(s.name, s.encoding, s.data))
+        for k, (_, topic, data) in enumerate(events):
+            bare.add_message(channels[topic], k, data, k)
+        bare.finish()
+    return time.perf_counter() - start
 
+
+def _ours(events, directory: Path, label: str) -> float:
+    """Seconds BagWriter takes for ``events``, its close (every byte on disk) included."""
     start = time.perf_counter()
-    writer = BagWriter(directory, "sustained", queue_size=n + 1)
+    writer = BagWriter(directory, label, queue_size=len(events) + 1)
     for k, (_, topic, data) in enumerate(events):
         writer.write(topic, data, k, k)
     stats = writer.close()
-    ours = time.perf_counter() - start
-    assert stats.dropped == 0 and stats.message_count == n
-    ratio = theirs / ours
+    assert stats.dropped == 0 and stats.message_count == len(events)
+    return time.perf_counter() - start
+
+
+def sustained(events, directory: Path, pairs: int = 3) -> float:
+    """Back-to-back pairs in alternating order (the machine's load changes between runs);
+    the median of the pairs' ratios."""
+    payload = sum(len(d) for _, _, d in events) / 1e6
+    n = len(events)
+    ratios, bare_times, our_times = [], [], []
+    for k in range(pairs):
+        if k % 2:
+            ours = _ours(events, directory, f"sustained{k}")
+            theirs = _bare(events, directory / f"bare{k}.mcap")
+        else:
+            theirs = _bare(events, directory / f"bare{k}.mcap")
+            ours = _ours(events, directory, f"sustained{k}")
+        ratios.append(theirs / ours)
+        bare_times.append(theirs)
+        our_times.append(ours)
+    theirs, ours = statistics.median(bare_times), statistics.median(our_times)
+    ratio = statistics.median(ratios)
     print(f"  bare mcap Writer (baseline) {n / theirs:9.0f} msg/s  {payload / theirs:6.2f} MB/s")
     print(f"  BagWriter                   {n / ours:9.0f} msg/s  {payload / ours:6.2f} MB/s")
-    print(f"  ratio BagWriter / bare mcap: {ratio:.2f}   (target >= 0.7)")
+    print(f"  ratio BagWriter / bare mcap: {ratio:.2f} (median of {pairs} back-to-back pairs: "
+          f"{', '.join(f'{r:.2f}' for r in ratios)})   (target >= 0.7)")
     return ratio
 
 
@@ -248,8 +270,8 @@ def main() -> None:
     try:
         print(f"suite mix: {len(mix)} topics, {base} msg/s at 1x, {10 * base} at 10x; "
               f"{cores} cores")
-        print("1. BagWriter sustained vs bare mcap (10 s of the 10x mix, unpaced)")
-        sustained(schedule(mix, 10, 10.0), work)
+        print("1. BagWriter sustained vs bare mcap (5 s of the 10x mix, unpaced)")
+        sustained(schedule(mix, 10, 5.0), work)
         print("2. BagWriter fed in real time")
         for scale in (1, 10):
             paced(schedule(mix, scale, DURATION), work, f"{scale}x_rates")

@@ -93,7 +93,21 @@ class WriteStats:
     files: tuple[Path, ...] = ()
 
 
-@dataclass
+class _TopicState:
+    """What the hot path needs per topic: its spec, its channel in the current file, its
+    sequence counter and count (no dictionary lookups per message beyond the first)."""
+
+    __slots__ = ("spec", "file", "channel", "sequence", "count")
+
+    def __init__(self, spec: TopicSpec) -> None:
+        self.spec = spec
+        self.file: _FileTotals | None = None  # the file `channel` belongs to
+        self.channel = 0
+        self.sequence = 0
+        self.count = 0
+
+
+@dataclass(eq=False)
 class _FileTotals:
     """Messages accepted into one file of the bag."""
 
@@ -161,6 +175,7 @@ class BagWriter:
         self.compression = compression
         self.max_bag_size = int(max_bag_size)
         self.max_bag_duration_ns = round(float(max_bag_duration) * 1e9)
+        self._splits = bool(self.max_bag_size or self.max_bag_duration_ns)
         # small files need small chunks to be split near their limit
         self._chunk_size = chunk_size if not self.max_bag_size else \
             max(4096, min(chunk_size, self.max_bag_size // 8))
@@ -169,10 +184,9 @@ class BagWriter:
 
         self._lock = threading.Lock()
         self._specs: dict[str, TopicSpec] = {}
-        self._sequence: dict[str, int] = {}
+        self._topics: dict[str, _TopicState] = {}
         self._records: dict[str, dict[str, str]] = {}  # metadata records, repeated in each file
         self._custom: dict[str, str] = {}
-        self._counts: dict[str, int] = {}
         self._accepted = 0
         self._files: list[_FileTotals] = []
         self._chunk = ChunkBuilder()
@@ -230,7 +244,7 @@ class BagWriter:
     def counts(self) -> dict[str, int]:
         """Messages accepted so far, per topic."""
         with self._lock:
-            return dict(self._counts)
+            return self._topic_counts()
 
     def register_topic(self, name: str, type_name: str | None = None,
                        offered_qos: Sequence[QoSProfile] | None = None) -> None:
@@ -248,6 +262,8 @@ class BagWriter:
         spec = TopicSpec(name, spec_schema, offered_qos_yaml(offered_qos))
         with self._lock:
             previous = self._specs.setdefault(name, spec)
+            if previous is spec:
+                self._topics[name] = _TopicState(spec)
         if previous is not spec and previous.schema.name != spec.schema.name:
             raise MessageError(f"topic {name!r} is already registered as {previous.schema.name}")
 
@@ -267,46 +283,48 @@ class BagWriter:
     def write(self, topic: str, data: bytes, log_time_ns: int,
               publish_time_ns: int | None = None) -> bool:
         """Add one serialized (CDR) message; False if it was dropped (too many waiting)."""
-        spec = self._specs.get(topic)
-        if spec is None:
+        state = self._topics.get(topic)
+        if state is None:
             self.register_topic(topic)
-            spec = self._specs[topic]
+            state = self._topics[topic]
         with self._lock:
-            self._check_open()
-            return self._add(spec, data, log_time_ns,
+            if self._closing or self._error is not None:
+                self._check_open()
+            return self._add(state, data, log_time_ns,
                              log_time_ns if publish_time_ns is None else publish_time_ns)
 
     def write_batch(self, topic: str, items: Sequence[tuple[bytes, int, int]]) -> int:
         """Add several serialized messages of one topic, ``(data, log_ns, publish_ns)`` each,
         under one lock (the recorder's bulk path); returns how many were accepted."""
-        spec = self._specs.get(topic)
-        if spec is None:
+        state = self._topics.get(topic)
+        if state is None:
             self.register_topic(topic)
-            spec = self._specs[topic]
+            state = self._topics[topic]
         with self._lock:
             self._check_open()
             add = self._add
-            return sum(add(spec, data, log_ns, publish_ns) for data, log_ns, publish_ns in items)
+            return sum(add(state, data, log_ns, publish_ns) for data, log_ns, publish_ns in items)
 
-    def _add(self, spec: TopicSpec, data: bytes, log_time_ns: int, publish_time_ns: int) -> bool:
+    def _add(self, state: _TopicState, data: bytes, log_time_ns: int,
+             publish_time_ns: int) -> bool:
         """One message into the current chunk (the lock is held)."""
-        topic = spec.name
         if self._waiting >= self._queue_size:
             self._dropped += 1
             return False
         current = self._files[-1]
-        if current.count and self._must_split(current, log_time_ns):
+        if self._splits and current.count and self._must_split(current, log_time_ns):
             self._split()
             current = self._files[-1]
-        channel = current.channels.get(topic)
-        if channel is None:
-            channel = self._open_channel(current, spec)
-        sequence = self._sequence[topic] = (self._sequence.get(topic, 0) + 1) & 0xFFFFFFFF
+        if state.file is not current:
+            state.channel = current.channels.get(state.spec.name) or \
+                self._open_channel(current, state.spec)
+            state.file = current
+        state.sequence = sequence = (state.sequence + 1) & 0xFFFFFFFF
+        state.count += 1
         chunk = self._chunk
         if not chunk.count:
             chunk.opened = time.monotonic()
-        chunk.add(channel, sequence, log_time_ns, publish_time_ns, data)
-        self._counts[topic] = self._counts.get(topic, 0) + 1
+        chunk.add(state.channel, sequence, log_time_ns, publish_time_ns, data)
         self._accepted += 1
         current.count += 1
         if current.start_ns is None or log_time_ns < current.start_ns:
@@ -344,8 +362,9 @@ class BagWriter:
             raise BagError(f"closing {self.path} failed: {err}") from None
         files = [f for f in self._files]
         starts = [f.start_ns for f in files if f.start_ns is not None]
-        self._stats = WriteStats(self.path, sum(self._counts.values()), self._dropped,
-                                 sum(f.path.stat().st_size for f in files), dict(self._counts),
+        counts = self._topic_counts()
+        self._stats = WriteStats(self.path, sum(counts.values()), self._dropped,
+                                 sum(f.path.stat().st_size for f in files), counts,
                                  min(starts) if starts else 0,
                                  max((f.end_ns for f in files), default=0),
                                  tuple(f.path for f in files))
@@ -415,10 +434,15 @@ class BagWriter:
             self._chunk = ChunkBuilder()
             self._wake.set()
 
+    def _topic_counts(self) -> dict[str, int]:
+        """Messages accepted per topic, in the order topics got their first message."""
+        return {name: state.count for name, state in list(self._topics.items()) if state.count}
+
     def _information(self, status: str) -> dict[str, Any]:
+        counts = self._topic_counts()
         topics = [TopicEntry(name, spec.schema.name, spec.offered_qos_profiles,
-                             spec.schema.type_hash, self._counts.get(name, 0))
-                  for name, spec in list(self._specs.items()) if name in self._counts]
+                             spec.schema.type_hash, counts[name])
+                  for name, spec in list(self._specs.items()) if name in counts]
         return bag_information([f.entry() for f in self._files], topics,
                                {**self._custom, STATUS_KEY: status})
 

@@ -127,11 +127,12 @@ def test_recorder_poll_takes_without_an_executor(ros_context, tmp_path):
 
 
 def test_suite_records_with_the_recording_options(tmp_path):
-    """What `cableloop run -o NAME --max-bag-duration S --exclude T --chunk-compression lz4`
-    asks: the bag is NAME itself, split, without T, lz4 chunks, opened by rosbags."""
+    """What `cableloop run -o NAME --max-bag-size B --exclude T --chunk-compression lz4`
+    asks: the bag is NAME itself, split, without T, lz4 chunks, opened by rosbags. (Size, not
+    duration: the log time is the recorder's receive time, which a loaded machine bunches.)"""
     from cableloop_ros.bag.options import RecordingOptions
     from cableloop_ros.suite import Suite, SuiteConfig
-    options = RecordingOptions(output=str(tmp_path / "named"), max_bag_duration=0.2,
+    options = RecordingOptions(output=str(tmp_path / "named"), max_bag_size=50_000,
                                exclude=(T.MARKERS.name,), compression="lz4")
     suite = Suite(SuiteConfig(nodes=("kinematics", "driver", "monitor", "recorder"),
                               mode="lockstep", recording=options))
@@ -139,9 +140,8 @@ def test_suite_records_with_the_recording_options(tmp_path):
     try:
         assert T.MARKERS.name not in suite.recorder.topics
         assert T.JOINT_STATES.name in suite.recorder.topics
-        for _ in range(5):
-            suite.advance(0.2)
-            time.sleep(0.05)  # some wall time: the split follows the recorder's clock
+        suite.advance(1.0)
+        suite.drain(0.1)
     finally:
         suite.stop()
     bag = tmp_path / "named"
