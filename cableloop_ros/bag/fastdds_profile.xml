@@ -7,7 +7,8 @@
      process is descheduled longer on a busy 2-core machine, the publisher finds its segment
      full, the sample is lost for shared memory, and the publisher's keep-last history (depth
      10) no longer holds it when the reader asks for a resend. Measured (benchmarks/
-     bench_recorder.py): 30-50 % of the messages lost at 10x without this profile, none with it.
+     bench_recorder.py): 9-46 % of the messages lost at 10x without this profile (varying with
+     the load), none with it.
      8 MiB and 16384 descriptors hold about half a second at 10x. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
