@@ -21,6 +21,11 @@
     <transport_descriptor>
       <transport_id>cableloop_udp</transport_id>
       <type>UDPv4</type>
+      <!-- applied only with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST: loopback only, as that
+           range promises (transport.py) -->
+      <interfaceWhiteList>
+        <address>127.0.0.1</address>
+      </interfaceWhiteList>
       <receiveBufferSize>16777216</receiveBufferSize>
       <sendBufferSize>1048576</sendBufferSize>
     </transport_descriptor>
