@@ -17,25 +17,24 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from typing import Sequence
+from typing import Any, Sequence
 
 from cableloop_sim import CableloopError, __version__
 from cableloop_sim.config import parse_overrides
 
 from .cli_common import (USAGE_EXIT, Parser, UsageError, add_domain_option, add_suite_options,
-                         check_bag_target, check_figure_path, default_params_file, domain_id,
+                         check_figure_path, check_recording, default_params_file, domain_id,
                          positive_seconds)
 
 
 # ----------------------------------------------------------------------------- run
-def check_run_arguments(args: argparse.Namespace) -> None:
-    """Everything about the command line that can be wrong, checked before anything starts."""
-    if not args.no_bag:
-        check_bag_target(args.bag, args.run_id)
-    elif args.run_id is not None:
-        raise UsageError("--run-id names the bag: it cannot go with --no-bag")
+def check_run_arguments(args: argparse.Namespace) -> Any:
+    """Everything about the command line that can be wrong, checked before anything starts;
+    returns the recording options (None with --no-bag)."""
+    recording = check_recording(args)
     if args.figure is not None:
         check_figure_path(args.figure)
+    return recording
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -45,13 +44,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .suite import Suite, SuiteConfig, install_signal_handlers
     from .summary import RunData, summarise, write_figure
 
-    check_run_arguments(args)
+    recording = check_run_arguments(args)
     mode = "lockstep" if args.fast else "realtime"
     nodes = ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
     params = args.params or default_params_file()
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=params, mode=mode, domain_id=domain_id(args), bag_dir=args.bag,
-                              run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)}))
+                              run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)},
+                              recording=recording))
     mech = suite.mech
     source = goal_sources.make_source(mech, args.goals, 0.0) if _reads_file(args.goals) else None
     install_signal_handlers(suite)  # before start: a signal while starting still ends in a summary

@@ -15,6 +15,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from cableloop_sim import DEFAULT_MECHANISM, CableloopError, available_mechanisms
 
@@ -86,9 +87,12 @@ def add_suite_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="mechanism override, e.g. --set preload=30 (repeatable)")
     add_domain_option(p)
-    p.add_argument("--bag", default="bags", help="directory for the recorded bag (default bags/)")
+    p.add_argument("--bag", default="bags", help="parent directory of the recorded bag <run-id>/ "
+                                               "(default bags/; -o names the bag itself)")
     p.add_argument("--no-bag", action="store_true", help="do not record (and write no file)")
     p.add_argument("--run-id", help="name of the bag directory (default run_<date>-<time>)")
+    from .bag.options import add_recording_options
+    add_recording_options(p)
 
 
 def add_domain_option(p: argparse.ArgumentParser) -> None:
@@ -123,6 +127,29 @@ def check_bag_target(bag_dir: str, run_id: str | None) -> None:
         bag = path / run_id
         if bag.exists() and (not bag.is_dir() or any(bag.iterdir())):
             raise UsageError(f"--run-id {run_id}: {bag} already exists; choose another run id or remove it")
+
+
+def check_recording(args: argparse.Namespace) -> Any:
+    """The recording options of ``run``/``teleop`` (``RecordingOptions``, or None with --no-bag),
+    with their target checked before anything starts: ``-o NAME`` (the bag directory itself) or
+    ``--bag DIR`` + ``--run-id``. A clash between them is a usage error."""
+    from cableloop_sim.errors import InputError
+
+    from .bag.options import recording_options
+    try:
+        recording = recording_options(args)
+    except InputError as exc:
+        raise UsageError(str(exc)) from None
+    if args.no_bag:
+        if args.run_id is not None:
+            raise UsageError("--run-id names the bag: it cannot go with --no-bag")
+        return None
+    if recording.output is not None:
+        out = Path(recording.output)
+        check_bag_target(str(out.parent), out.name)
+    else:
+        check_bag_target(args.bag, args.run_id)
+    return recording
 
 
 def check_figure_path(figure: str) -> None:

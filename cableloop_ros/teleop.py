@@ -48,20 +48,20 @@ class KeyMap:
 def run_teleop(args: argparse.Namespace) -> int:
     from cableloop_sim.config import parse_overrides
 
-    from .cli_common import UsageError, check_bag_target, default_params_file, domain_id
+    from .cli_common import UsageError, check_recording, default_params_file, domain_id
     from .probe import Probe
     from .suite import Suite, SuiteConfig, install_signal_handlers
 
     record = not args.attach and not args.no_bag
-    if record:
-        check_bag_target(args.bag, args.run_id)
-    elif args.run_id is not None:
-        raise UsageError("--run-id names the bag: it needs a suite that records (not --attach or --no-bag)")
+    if args.attach and (args.run_id is not None or args.output is not None):
+        raise UsageError("--run-id and -o name the bag: they need a suite that records (not --attach)")
+    recording = None if args.attach else check_recording(args)
     nodes = [] if args.attach else ["kinematics", "driver", "monitor"] + (["recorder"] if record else [])
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=args.params or default_params_file(), mode="realtime",
                               domain_id=domain_id(args), bag_dir=args.bag, run_id=args.run_id,
-                              metadata={"goal_source": "teleop"}))
+                              metadata={"goal_source": "teleop"},
+                              recording=recording))
     suite.start()
     probe = suite.add_node(Probe(context=suite.context))
     keys = KeyMap(suite.mech.dof, args.speed)
