@@ -493,6 +493,9 @@ class McapFileReader:
             if resume is None:
                 return
             pos = resume
+        # the loop ran out of bytes exactly at a record boundary without meeting the footer: a
+        # crash after a flush can leave the file so (the provisional end is not yet rewritten)
+        report.truncated = f"truncated after byte {pos} (no footer)"
 
     @staticmethod
     def _chunk_times(mm: Any, pos: int) -> tuple[int, int] | None:

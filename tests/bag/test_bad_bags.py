@@ -57,6 +57,25 @@ def test_truncated_bag_reads_up_to_the_cut_then_raises(good_bag, tmp_path):
     assert any("metadata.yaml counts" in p for p in info.problems)
 
 
+def test_cut_at_a_record_boundary_is_still_cut_short(good_bag, tmp_path):
+    """A crash can leave the file ending exactly after a complete record (a flushed chunk and its
+    indexes, without the provisional end): that is a recording cut short, not a complete bag."""
+    from mcap.reader import make_reader
+    with open(good_bag / "good_0.mcap", "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert len(chunks) > 2
+    complete = list(iter_messages(good_bag))
+    for index in chunks[:-1]:
+        keep = index.chunk_start_offset + index.chunk_length + index.message_index_length
+        cut, _ = cut_copy(good_bag, tmp_path, keep)
+        partial = list(iter_messages(cut, strict=False))
+        assert 0 < len(partial) < len(complete) and partial == complete[:len(partial)]
+        with pytest.raises(BagError, match="truncated.*cut short"):
+            list(iter_messages(cut))
+        assert bag_info(cut).cut_short
+        shutil.rmtree(cut)
+
+
 def test_truncated_inside_the_header(good_bag, tmp_path):
     cut, _ = cut_copy(good_bag, tmp_path, 12)
     with pytest.raises(BagError, match="cut short inside its header"):
