@@ -63,6 +63,17 @@ def positive_seconds(text: str) -> float:
     return value
 
 
+def positive_number(text: str) -> float:
+    """argparse type of a factor (``--rate``): a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive, finite number, got {text}")
+    return value
+
+
 def domain_id(args: argparse.Namespace) -> int:
     """``--domain-id``, else ``$ROS_DOMAIN_ID`` (checked the same way), else 0."""
     if getattr(args, "domain_id", None) is not None:

@@ -63,10 +63,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
-    import os
-
     from rclpy.signals import SignalHandlerOptions
-    domain = args.domain_id if args.domain_id is not None else int(os.environ.get("ROS_DOMAIN_ID", "0"))
+    from ..cli_common import domain_id
+    domain = domain_id(args)  # --domain-id, else a checked $ROS_DOMAIN_ID
     remaps = parse_remaps(args.remap or [])
     context = Context()
     # args=[]: our --remap FROM:=TO must not reach rcl, which would read it as a (deprecated)
@@ -136,14 +135,16 @@ def register_cli(subparsers: Any) -> None:
 
     replay = subparsers.add_parser("replay", help="republish a bag with its recorded timing")
     replay.add_argument("bag", help="bag directory or its .mcap file")
-    replay.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
+    from ..cli_common import add_domain_option, positive_number
+    replay.add_argument("--rate", type=positive_number, default=1.0,
+                        help="speed factor, > 0 (default 1)")
     replay.add_argument("--loop", action="store_true", help="start over at the end")
     replay.add_argument("--start-offset", type=float, default=0.0, metavar="S",
                         help="skip the first S seconds")
     replay.add_argument("--topics", nargs="+", metavar="T", help="only these topics")
     replay.add_argument("--remap", action="append", metavar="FROM:=TO",
                         help="publish topic FROM on TO (repeatable)")
-    replay.add_argument("--domain-id", type=int, help="ROS domain id (default $ROS_DOMAIN_ID or 0)")
+    add_domain_option(replay)
     replay.add_argument("--clock", action="store_true",
                         help="publish /clock from the bag time instead of the recorded one")
     replay.add_argument("--wait-for-subscribers", type=float, default=5.0, metavar="S",

@@ -93,8 +93,19 @@ def test_domain_ids_outside_the_dds_port_range_are_usage_errors(capsys, monkeypa
     monkeypatch.setenv("ROS_DOMAIN_ID", "300")
     code, _, err = run_main(capsys, "run", "--no-bag")
     assert code == 2 and "ROS_DOMAIN_ID" in one_line(err)
+    code, _, err = run_main(capsys, "replay", "nowhere")  # checked before the bag is opened
+    assert code == 2 and "ROS_DOMAIN_ID" in one_line(err)
+    monkeypatch.delenv("ROS_DOMAIN_ID")
+    code, _, err = run_main(capsys, "replay", "nowhere", "--domain-id", "300")
+    assert code == 2 and "--domain-id" in one_line(err)
     from cableloop_ros.cli import build_parser
     assert build_parser().parse_args(["run", "--domain-id", str(MAX_DOMAIN_ID)]).domain_id == MAX_DOMAIN_ID
+
+
+@pytest.mark.parametrize("value", ["0", "-2", "nan", "inf", "fast"])
+def test_a_replay_rate_that_is_not_a_positive_number_is_a_usage_error(capsys, value):
+    code, _, err = run_main(capsys, "replay", "nowhere", "--rate", value)
+    assert code == 2 and "--rate" in one_line(err)
 
 
 def test_a_goal_file_that_is_not_utf8_is_one_line_and_starts_nothing(tmp_path, domain_id):
