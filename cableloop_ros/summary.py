@@ -101,40 +101,84 @@ def summarise(data: RunData, mech: Mechanism, threshold: float, statuses: dict[s
                    final_statuses=dict(statuses or {}))
 
 
-def write_figure(data: RunData, mech: Mechanism, threshold: float, path: str | Path, title: str = "") -> str:
-    """Left: footprint, pulleys, target and measured paths (xy); right: tensions against time."""
+def cable_colours(n: int) -> list:
+    """``n`` distinct line colours: matplotlib's 10-colour cycle repeats from the 11th cable
+    (planar_decoupled has 14), so take tab20 up to 20 and a sampled hue wheel beyond."""
+    import matplotlib
+    if n <= 10:
+        return [matplotlib.colormaps["tab10"](j) for j in range(n)]
+    if n <= 20:
+        # tab20 pairs a dark and a light shade of each hue: dark ones first, then the light ones
+        order = [2 * j for j in range(10)] + [2 * j + 1 for j in range(10)]
+        return [matplotlib.colormaps["tab20"](order[j]) for j in range(n)]
+    return [matplotlib.colormaps["hsv"](j / n) for j in range(n)]
+
+
+#: Path views: the xy plane for every robot, and xz, yz for the spatial ones.
+_VIEWS = {2: [(0, 1)], 3: [(0, 1), (0, 2), (1, 2)]}
+
+
+def draw_figure(data: RunData, mech: Mechanism, threshold: float, title: str = "") -> Any:
+    """The summary figure (a matplotlib Figure): the footprint, pulleys, target and measured paths
+    in the xy plane (and xz, yz for spatial robots), and the tensions against time. Legends sit
+    outside the axes so that they never hide a pulley or the path."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from scipy.spatial import ConvexHull
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [1, 1.4]})
-    verts = mech.footprint.vertices[:, :2]
-    if mech.dof == 2:
-        from scipy.spatial import ConvexHull
-        hull = verts[ConvexHull(verts).vertices]
-        ax.fill(hull[:, 0], hull[:, 1], color="0.93", label="footprint")
-    ax.plot(*mech.footprint.pulleys[:, :2].T, "ks", ms=5, label="pulleys")
-    if len(data.target):
-        ax.plot(data.target[:, 0], data.target[:, 1], "C0-", lw=1.5, label="target")
-    if len(data.measured):
-        ax.plot(data.measured[:, 0], data.measured[:, 1], "C1--", lw=1.2, label="measured")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title("end-effector path" + (" (xy)" if mech.dof == 3 else ""))
+    views = _VIEWS[mech.dof]
+    names = "xyz"
+    if len(views) == 1:
+        fig = plt.figure(figsize=(13, 5.2))
+        grid = fig.add_gridspec(1, 2, width_ratios=[1, 1.4])
+        path_axes = [fig.add_subplot(grid[0, 0])]
+        bx = fig.add_subplot(grid[0, 1])
+    else:
+        fig = plt.figure(figsize=(14, 9.5))
+        grid = fig.add_gridspec(2, 3, height_ratios=[1, 1])
+        path_axes = [fig.add_subplot(grid[0, k]) for k in range(3)]
+        bx = fig.add_subplot(grid[1, :])
+    for ax, (i, j) in zip(path_axes, views):
+        verts = mech.footprint.vertices[:, [i, j]]
+        if len(verts) >= 3 and np.ptp(verts, axis=0).min() > 0:
+            hull = verts[ConvexHull(verts).vertices]
+            ax.fill(hull[:, 0], hull[:, 1], color="0.93", label="footprint")
+        ax.plot(*mech.footprint.pulleys[:, [i, j]].T, "ks", ms=5, label="pulleys")
+        if len(data.target):
+            ax.plot(data.target[:, i], data.target[:, j], "C0-", lw=1.5, label="target")
+        if len(data.measured):
+            ax.plot(data.measured[:, i], data.measured[:, j], "C1--", lw=1.2, label="measured")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(f"{names[i]} [m]")
+        ax.set_ylabel(f"{names[j]} [m]")
+        ax.set_title(f"end-effector path ({names[i]}{names[j]})" if mech.dof == 3 else "end-effector path")
+    handles, labels = path_axes[0].get_legend_handles_labels()
+    path_axes[0].legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.14),
+                        ncol=len(labels), fontsize=8, frameon=False)
     if len(data.tensions):
-        for j, name in enumerate(mech.cable_names):
-            bx.plot(data.tension_t - data.tension_t[0], data.tensions[:, j], lw=1, label=name)
+        colours = cable_colours(len(mech.cable_names))
+        t = data.tension_t - data.tension_t[0]
+        for k, name in enumerate(mech.cable_names):
+            bx.plot(t, data.tensions[:, k], lw=1, color=colours[k], label=name)
         bx.axhline(threshold, color="r", ls=":", lw=1.5, label=f"slack threshold {threshold:g} N")
     bx.set_xlabel("time [s]")
     bx.set_ylabel("measured cable tension [N]")
-    bx.legend(loc="upper right", fontsize=8, ncol=2)
+    if bx.lines:
+        bx.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+                  ncol=1 if len(bx.lines) <= 16 else 2, borderaxespad=0)
     bx.set_title("cable tensions")
     fig.suptitle(title or mech.name)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return fig
+
+
+def write_figure(data: RunData, mech: Mechanism, threshold: float, path: str | Path, title: str = "") -> str:
+    """Save :func:`draw_figure` as a PNG at ``path``; returns the path."""
+    import matplotlib.pyplot as plt
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig = draw_figure(data, mech, threshold, title)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return str(path)
