@@ -24,7 +24,7 @@ from cableloop_sim.config import parse_overrides
 
 from .cli_common import (USAGE_EXIT, Parser, UsageError, add_domain_option, add_suite_options,
                          check_figure_path, check_recording, default_params_file, domain_id,
-                         positive_seconds)
+                         positive_seconds, start_live_view, check_live_view)
 
 
 # ----------------------------------------------------------------------------- run
@@ -32,6 +32,7 @@ def check_run_arguments(args: argparse.Namespace) -> Any:
     """Everything about the command line that can be wrong, checked before anything starts;
     returns the recording options (None with --no-bag)."""
     recording = check_recording(args)
+    check_live_view(args)
     if args.figure is not None:
         check_figure_path(args.figure)
     return recording
@@ -56,7 +57,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     source = goal_sources.make_source(mech, args.goals, 0.0) if _reads_file(args.goals) else None
     install_signal_handlers(suite)  # before start: a signal while starting still ends in a summary
     _start(suite)
+    view = None
     try:
+        view = start_live_view(args, suite.domain_id, "run")
         kin = suite["kinematics"]
         speed = 0.6 * kin.limits.max_velocity
         source = source or goal_sources.make_source(mech, args.goals, speed)
@@ -86,6 +89,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             summary.figure = write_figure(data, mech, threshold, figure, f"{mech.name}: goals {args.goals}")
         bag = suite.bag_path
     finally:
+        if view is not None:
+            view.close()
         suite.stop()
     summary.bag = None if bag is None else str(bag)
     print(summary.text())
@@ -209,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     import importlib
     import importlib.util
     for module in ("cableloop_ros.config_cli", "cableloop_ros.bag.cli", "cableloop_ros.sim_cli",
-                   "cableloop_ros.analysis_cli"):
+                   "cableloop_ros.analysis_cli", "cableloop_ros.live_view"):
         if importlib.util.find_spec(module) is not None:  # each area adds its own subcommands
             importlib.import_module(module).register_cli(sub)
     return parser

@@ -104,6 +104,53 @@ def add_suite_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--run-id", help="name of the bag directory (default run_<date>-<time>)")
     from .bag.options import add_recording_options
     add_recording_options(p)
+    add_live_view_option(p)
+
+
+def port_number(text: str) -> int:
+    """argparse type of a TCP port: 0..65535 (0: any free port)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a TCP port is an integer 0..65535, got {text!r}") from None
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a TCP port is 0..65535, got {value}")
+    return value
+
+
+def add_live_view_option(p: argparse.ArgumentParser) -> None:
+    """``--foxglove [PORT]``: serve the topics live over the Foxglove WebSocket protocol."""
+    from .live_view import DEFAULT_PORT
+    p.add_argument("--foxglove", nargs="?", type=port_number, const=DEFAULT_PORT, default=None,
+                   metavar="PORT",
+                   help=f"serve the topics live to Foxglove at ws://127.0.0.1:PORT (default "
+                        f"{DEFAULT_PORT}; needs the foxglove extra: pip install "
+                        "'cableloop[foxglove]')")
+    p.add_argument("--foxglove-host", default="127.0.0.1", metavar="ADDRESS",
+                   help="address the live view listens on (default 127.0.0.1; 0.0.0.0 for "
+                        "another machine)")
+
+
+def start_live_view(args: argparse.Namespace, domain: int, command: str) -> Any:
+    """The :class:`~.live_view.LiveView` that ``--foxglove`` asks for (None without it)."""
+    if getattr(args, "foxglove", None) is None:
+        return None
+    from .live_view import LiveView
+    view = LiveView(domain, port=args.foxglove, host=args.foxglove_host)
+    print(f"cableloop {command}: live view at {view.url} (Foxglove: Open connection -> "
+          f"Foxglove WebSocket; layout: cableloop foxglove-layout)", flush=True)
+    return view
+
+
+def check_live_view(args: argparse.Namespace) -> None:
+    """Before a run: the SDK is installed (the one-line reason if not)."""
+    if getattr(args, "foxglove", None) is None:
+        return
+    try:
+        import foxglove  # noqa: F401
+    except ImportError:
+        from .live_view import EXTRA_HINT
+        raise UsageError(f"--foxglove needs the Foxglove SDK: {EXTRA_HINT}") from None
 
 
 def add_domain_option(p: argparse.ArgumentParser) -> None:

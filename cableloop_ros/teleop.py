@@ -48,7 +48,8 @@ class KeyMap:
 def run_teleop(args: argparse.Namespace) -> int:
     from cableloop_sim.config import parse_overrides
 
-    from .cli_common import UsageError, check_recording, default_params_file, domain_id
+    from .cli_common import (UsageError, check_live_view, check_recording, default_params_file,
+                             domain_id, start_live_view)
     from .probe import Probe
     from .suite import Suite, SuiteConfig, install_signal_handlers
 
@@ -56,6 +57,7 @@ def run_teleop(args: argparse.Namespace) -> int:
     if args.attach and (args.run_id is not None or args.output is not None):
         raise UsageError("--run-id and -o name the bag: they need a suite that records (not --attach)")
     recording = None if args.attach else check_recording(args)
+    check_live_view(args)
     nodes = [] if args.attach else ["kinematics", "driver", "monitor"] + (["recorder"] if record else [])
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=args.params or default_params_file(), mode="realtime",
@@ -63,6 +65,12 @@ def run_teleop(args: argparse.Namespace) -> int:
                               metadata={"goal_source": "teleop"},
                               recording=recording))
     suite.start()
+    view = None
+    try:
+        view = start_live_view(args, suite.domain_id, "teleop")
+    except BaseException:
+        suite.stop()
+        raise
     probe = suite.add_node(Probe(context=suite.context))
     keys = KeyMap(suite.mech.dof, args.speed)
     suite.spin_background()
@@ -89,6 +97,8 @@ def run_teleop(args: argparse.Namespace) -> int:
             tty.restore()
         print()
         bag = suite.bag_path
+        if view is not None:
+            view.close()
         suite.stop()
         if bag is not None:
             print(f"recorded {bag}")

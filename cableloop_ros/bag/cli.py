@@ -64,15 +64,18 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from rclpy.node import Node
 
     from rclpy.signals import SignalHandlerOptions
-    from ..cli_common import domain_id
+    from ..cli_common import check_live_view, domain_id, start_live_view
     domain = domain_id(args)  # --domain-id, else a checked $ROS_DOMAIN_ID
+    check_live_view(args)
     remaps = parse_remaps(args.remap or [])
     context = Context()
     # args=[]: our --remap FROM:=TO must not reach rcl, which would read it as a (deprecated)
     # ROS remap rule of the node itself
     rclpy.init(args=[], context=context, domain_id=domain,
                signal_handler_options=SignalHandlerOptions.NO)
+    view = None
     try:
+        view = start_live_view(args, domain, "replay")
         node = Node("cableloop_replay", context=context)
         replayer = Replayer(node, args.bag, rate=args.rate, loop=args.loop,
                             start_offset=args.start_offset, topics=args.topics,
@@ -102,6 +105,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(f"replayed {replayer.published} messages from {replayer.bag.path}")
         node.destroy_node()
     finally:
+        if view is not None:
+            view.close()
         if context.ok():
             rclpy.shutdown(context=context)
     return _read_problems("replay", replayer.report.problems(), args.skip_damaged)
@@ -135,7 +140,7 @@ def register_cli(subparsers: Any) -> None:
 
     replay = subparsers.add_parser("replay", help="republish a bag with its recorded timing")
     replay.add_argument("bag", help="bag directory or its .mcap file")
-    from ..cli_common import add_domain_option, positive_number
+    from ..cli_common import add_domain_option, add_live_view_option, positive_number
     replay.add_argument("--rate", type=positive_number, default=1.0,
                         help="speed factor, > 0 (default 1)")
     replay.add_argument("--loop", action="store_true", help="start over at the end")
@@ -145,6 +150,7 @@ def register_cli(subparsers: Any) -> None:
     replay.add_argument("--remap", action="append", metavar="FROM:=TO",
                         help="publish topic FROM on TO (repeatable)")
     add_domain_option(replay)
+    add_live_view_option(replay)
     replay.add_argument("--clock", action="store_true",
                         help="publish /clock from the bag time instead of the recorded one")
     replay.add_argument("--wait-for-subscribers", type=float, default=5.0, metavar="S",
