@@ -80,6 +80,10 @@ def test_the_wheel_holds_the_configs_license_and_metadata(wheel):
                    for p in (ROOT / "config").rglob("*.yaml")}
         assert shipped and shipped <= names, sorted(shipped - names)
         assert not any(n.startswith("config/") for n in names)  # no top-level 'config' package
+        # data files beside the code (not Python): every one the source tree has is in the wheel
+        data = {p.relative_to(ROOT).as_posix() for package in ("cableloop_ros", "cableloop_sim", "msgs_py")
+                for p in (ROOT / package).rglob("*") if p.is_file() and p.suffix in (".json", ".xml", ".yaml")}
+        assert data and data <= names, sorted(data - names)
         license_file = next(n for n in names if n.endswith(".dist-info/licenses/LICENSE"))
         assert zf.read(license_file) == (ROOT / "LICENSE").read_bytes()
     assert "License-Expression: Apache-2.0" in meta
