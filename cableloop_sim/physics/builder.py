@@ -19,19 +19,27 @@ to the length, a terminal attachment (:meth:`CableRoute.attach`) exactly ``+-q``
 fixed sites are constant. So a piece has length ``|P - first pulley| + const + sum coeff_g q_g``,
 which is the routing relation of the thesis by construction.
 
-One-sided elastic cables. A cable is a tendon *limit* (``range = [0, L_n]``, L_n its natural
-length): it pulls when stretched and never pushes. Its softness is set so that the constraint is
-the cable's axial spring ``EA/L_n`` and damper ``c/L_n`` (config ``cable_stiffness`` EA and
-``cable_damping`` c): with negative ``solref = (-K', -B')`` and a constant impedance d, MuJoCo's
-limit force at rest is ``K' d r / R`` with ``R = (1 - d) A0 / d`` and ``A0 = tendon_invweight0``
-(a constant computed at qpos0, which MuJoCo uses as the diagonal approximation of the tendon's
-inverse inertia), hence ``solref = -(1 - d) A0 (EA/L_n, c/L_n)`` gives exactly ``T = (EA/L_n) r
-+ (c/L_n) r_dot`` for a stretch r. The price of the soft-constraint formulation is an extra
-inertia ``d / ((1 - d) A0)`` on the stretch coordinate only (rigid motions of the loops, which keep
-every tendon length, do not see it); d is chosen per cable so that the stretch mode stays
-resolvable with the time step (``omega h <= OMEGA_H``, ``gamma h <= GAMMA_H``), which is what
-keeps a 5 g carriage on a 2e4 N cable stable at 1 ms. A slack cable's limit is inactive: the
-tension is exactly 0 (the ``tendonlimitfrc`` sensor).
+One-sided elastic cables (issue 11). A cable piece is a spatial tendon (its geometry) driven by
+a tendon actuator ``elastic_<name>`` that *is* its elasticity: with gear -1 and an affine bias,
+the actuator force is the tension
+
+    T = clamp(EA/L_n (L - L_n) + c/L_n L_dot, 0, inf)
+
+(L the tendon length, L_n its natural length, config ``cable_stiffness`` EA and
+``cable_damping`` c), applied as -T dL/dq: a Kelvin-Voigt cable that pulls and never pushes
+(the force range [0, inf) clamps it; a slack cable carries exactly 0, and so does its damper).
+No constraint is involved, so the cable adds no inertia: the stretch modes are those of the
+bodies' own masses (the earlier tendon-limit formulation added d/((1 - d) A0) of fictitious
+stretch inertia per cable to stay stable, 0.03-0.33 kg against a 0.5 kg end-effector). The
+stiffness is explicit, the damping is integrated implicitly by ``implicitfast`` (MuJoCo includes
+the actuator's velocity derivative while it is not clamped), which is what keeps a 5 g carriage
+between two 1e5 N/m cables stable at 1 ms: its mode is overdamped, and implicit Euler damps it
+instead of amplifying it. MuJoCo keeps only the part of that derivative inside one kinematic tree
+(every guide is its own tree), so light bodies coupled to each other by stiff cables (ch. 7's
+connectors and edge sliders) need a shorter step; :func:`step_stability` measures it and the
+simulator notes a step that is unstable at the reference pose. The one approximation of the clamp: while a slack cable is
+being pulled straight fast enough that c L_dot > EA |L - L_n| it already pulls, i.e. within
+c/EA (2.5 ms at the default cable) of its becoming taut; that force is dissipative.
 
 Natural lengths: the robot is assembled at the reference pose P_o with its static tensions, i.e.
 ``L_n = L(P_o) / (1 + T(P_o)/EA)``, so the rigid inverse kinematics is exact at P_o. A route drawn
@@ -55,11 +63,10 @@ import numpy as np
 from ..errors import ConfigError
 from ..mechanism import GRAVITY, Mechanism
 
-#: Stretch-mode resolution per time step (see the module docstring): omega h and gamma h bounds.
-OMEGA_H = 0.5
-GAMMA_H = 0.5
-#: Impedance bounds accepted by MuJoCo (mjMINIMP, mjMAXIMP).
-IMP_MIN, IMP_MAX = 0.0001, 0.9999
+#: The cables' force range upper bound, N: no breaking strength is modelled.
+CABLE_FORCE_MAX = 1e12
+#: Actuator group of the cables' elasticity (hidden in MuJoCo's viewer, which shows groups 0-2).
+CABLE_GROUP = 3
 
 COLOURS = {
     "ee": [0.85, 0.2, 0.1, 1.0], "pulley": [0.3, 0.3, 0.35, 1.0], "slider": [0.15, 0.45, 0.8, 1.0],
@@ -434,16 +441,15 @@ class ModelBuilder:
             if not c.closed:
                 raise ConfigError(f"cable {c.name}: route not closed")
         spec = self.spec
-        tendons = []
+        tendons, elastic = [], []
         for c in self.cables:
             t = spec.add_tendon(name=f"cable_{c.name}")
             for s in c.sites:
                 t.wrap_site(s)
             t.width = 0.004 * self.scale
             t.rgba = COLOURS["cable"]
-            t.limited = mj.mjtLimited.mjLIMITED_TRUE  # calibrated below, after a first compile
-            t.range = [0.0, 1e6 * self.scale]
             tendons.append(t)
+            elastic.append(self._elastic(c.name))
             if c.span is not None:
                 span = spec.add_tendon(name=f"span_{c.name}")
                 for k, branch in enumerate(c.span):
@@ -454,15 +460,14 @@ class ModelBuilder:
                 span.rgba = COLOURS["span"]
         self._sensors()
         self._camera()
-        model = spec.compile()
+        model = spec.compile()  # a first compile for the tendon lengths at qpos0
         data = mj.MjData(model)
         mj.mj_forward(model, data)
         EA = float(mech.config["cable_stiffness"])
         c_damp = float(mech.config["cable_damping"])
         T0 = np.asarray(mech.statics(mech.home).tensions, dtype=float)
-        h = self.timestep
         cables: list[CableConstants] = []
-        for j, (c, t) in enumerate(zip(self.cables, tendons)):
+        for j, (c, act) in enumerate(zip(self.cables, elastic)):
             tid = mj.mj_name2id(model, mj.mjtObj.mjOBJ_TENDON, f"cable_{c.name}")
             L_geom = float(data.ten_length[tid])
             T_home = max(T0[j], 0.0)
@@ -473,21 +478,27 @@ class ModelBuilder:
                 L_el = float(c.elastic_length)
                 L_nat = L_geom - T_home * L_el / EA
             k, b = EA / L_el, c_damp / L_el
-            A0 = float(model.tendon_invweight0[tid])
-            one_minus_d = min(1.0 - IMP_MIN, OMEGA_H**2 / (h * h * k * A0))
-            if b > 0:
-                one_minus_d = min(one_minus_d, GAMMA_H / (h * b * A0))
-            d = float(np.clip(1.0 - one_minus_d, IMP_MIN, IMP_MAX))
-            if 1.0 - one_minus_d > IMP_MAX:
-                self.notes.append(f"cable {c.name}: its stretch mode is too stiff for a {h:g} s step "
-                                  f"(EA/L = {k:.3g} N/m); reduce the time step if it rings")
-            t.range = [0.0, L_nat]
-            t.solref_limit = [-(1.0 - d) * A0 * k, -(1.0 - d) * A0 * b]
-            t.solimp_limit = [d, d, 0.001, 0.5, 2.0]
-            cables.append(CableConstants(c.name, L_geom, L_nat, T_home, L_el, k, b, d, A0,
-                                         d / ((1.0 - d) * A0), dict(c.coefficients), c.span is not None))
+            # gear -1: actuator length -L, velocity -L_dot; bias = k (L - L_n) + b L_dot = T
+            act.biasprm[0], act.biasprm[1], act.biasprm[2] = -k * L_nat, -k, -b
+            cables.append(CableConstants(c.name, L_geom, L_nat, T_home, L_el, k, b, dict(c.coefficients),
+                                         c.span is not None))
         model = spec.compile()
         return BuiltModel(spec, model, self, cables)
+
+    def _elastic(self, name: str) -> Any:
+        """The actuator that is cable ``name``'s elasticity (see the module docstring); its bias
+        is calibrated in :meth:`finish`."""
+        mj = self.mj
+        act = self.spec.add_actuator(name=f"elastic_{name}", trntype=mj.mjtTrn.mjTRN_TENDON, target=f"cable_{name}")
+        act.gear[0] = -1.0
+        act.gaintype = mj.mjtGain.mjGAIN_FIXED
+        act.gainprm[0] = 0.0
+        act.biastype = mj.mjtBias.mjBIAS_AFFINE
+        act.ctrllimited = mj.mjtLimited.mjLIMITED_FALSE
+        act.forcelimited = mj.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [0.0, CABLE_FORCE_MAX]
+        act.group = CABLE_GROUP
+        return act
 
     def _sensors(self) -> None:
         mj = self.mj
@@ -504,7 +515,7 @@ class ModelBuilder:
             add(name=f"{s}_pos", type=S.mjSENS_JOINTPOS, objtype=O.mjOBJ_JOINT, objname=s)
             add(name=f"{s}_force", type=S.mjSENS_ACTUATORFRC, objtype=O.mjOBJ_ACTUATOR, objname=s)
         for c in self.cables:
-            add(name=f"tension_{c.name}", type=S.mjSENS_TENDONLIMITFRC, objtype=O.mjOBJ_TENDON, objname=f"cable_{c.name}")
+            add(name=f"tension_{c.name}", type=S.mjSENS_ACTUATORFRC, objtype=O.mjOBJ_ACTUATOR, objname=f"elastic_{c.name}")
             add(name=f"length_{c.name}", type=S.mjSENS_TENDONPOS, objtype=O.mjOBJ_TENDON, objname=f"cable_{c.name}")
             if c.span is not None:
                 add(name=f"span_{c.name}", type=S.mjSENS_TENDONPOS, objtype=O.mjOBJ_TENDON, objname=f"span_{c.name}")
@@ -525,9 +536,8 @@ class ModelBuilder:
 
 @dataclass(frozen=True)
 class CableConstants:
-    """How one cable was calibrated: lengths (m), its tension at P_o (N), EA/L_n (N/m), c/L_n
-    (N s/m), impedance d, A0 = tendon_invweight0, the extra stretch-mode inertia (kg) and dL/dq
-    per guide."""
+    """How one cable was calibrated: lengths (m), its tension at P_o (N), EA/L (N/m) and c/L
+    (N s/m) of its elastic length, and dL/dq per guide."""
 
     name: str
     length_home: float
@@ -536,9 +546,6 @@ class CableConstants:
     elastic_length: float
     stiffness: float
     damping: float
-    impedance: float
-    invweight0: float
-    stretch_inertia: float
     coefficients: dict[str, float]
     has_span: bool
 
@@ -549,3 +556,21 @@ class BuiltModel:
     model: Any
     builder: ModelBuilder
     cables: list[CableConstants]
+
+
+#: Spectral radius above 1 that :func:`step_stability` still calls stable (finite differences).
+STABILITY_TOLERANCE = 1e-6
+
+
+def step_stability(model: Any, data: Any = None) -> float:
+    """Spectral radius of one time step's linearised transition (``mjd_transitionFD``, centred
+    differences) at the state of ``data`` (default: qpos0 at rest with zero controls): above 1, a
+    small perturbation grows from step to step, i.e. the step is too long for the model's
+    stiffest, lightest mode. (Rigid-body modes give 1.)"""
+    mj = _mj()
+    if data is None:
+        data = mj.MjData(model)
+    n = 2 * model.nv + model.na
+    A = np.zeros((n, n))
+    mj.mjd_transitionFD(model, data, 1e-7, True, A, None, None, None)
+    return float(np.max(np.abs(np.linalg.eigvals(A))))

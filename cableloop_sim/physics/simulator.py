@@ -42,7 +42,7 @@ import numpy as np
 from .._arrays import as_batch
 from ..errors import InputError, SolverError
 from . import build_model
-from .builder import _mj
+from .builder import STABILITY_TOLERANCE, _mj, step_stability
 
 
 @dataclass(frozen=True)
@@ -139,6 +139,10 @@ class Simulator:
         self._warnings = self._warning_counts()
         self._cache: tuple[float, np.ndarray] | None = None  # (time, sensordata) of the last evaluation
         self.reset()
+        rho = step_stability(self.model, self.data)
+        if rho > 1.0 + STABILITY_TOLERANCE:
+            self.notes.append(f"{mech.name}: a {self.timestep:g} s step is unstable at the reference pose "
+                              f"(spectral radius {rho:.4f} > 1): reduce the time step")
 
     # ------------------------------------------------------------------ properties
     @property
@@ -199,15 +203,19 @@ class Simulator:
         return d.qpos[self._q_act].copy()
 
     def settle(self, max_time: float | None = None, velocity: float | None = None) -> float:
-        """Step until every joint speed is below ``velocity`` (default ``settle_velocity``), at
-        most ``max_time`` (default ``settle_time``) s; returns the time it took."""
+        """Step (10 ms at a time) until every joint speed, and the speed every joint would gain
+        in the next 10 ms at its present acceleration, are below ``velocity`` (default
+        ``settle_velocity``), at most ``max_time`` (default ``settle_time``) s; returns the time
+        it took. (The acceleration term keeps a lightly damped mode, the cables' axial one, from
+        passing for settled at a turning point of its oscillation.)"""
         max_time = self.settle_time if max_time is None else _positive(max_time, "max_time")
         vtol = self.settle_velocity if velocity is None else _positive(velocity, "velocity")
         chunk = max(1, int(round(0.01 / self.timestep)))
+        horizon = chunk * self.timestep
         t0 = self.data.time
         while self.data.time - t0 < max_time:
             self.step(chunk)
-            if np.max(np.abs(self.data.qvel)) < vtol:
+            if np.max(np.abs(self.data.qvel) + horizon * np.abs(self.data.qacc)) < vtol:
                 break
         return float(self.data.time - t0)
 

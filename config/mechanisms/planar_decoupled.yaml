@@ -29,11 +29,11 @@ cables:
   min_tension: 1.0        # f_min: below this a cable counts as slack, N
   max_tension: 200.0      # cable rating, N
   cable_stiffness: 2.0e4  # EA = k of Sec. 7.2, N: k_y = 8 EA/(l_12 + l_2) = 66.7 kN/m (7.39)
-  cable_damping: 50.0     # axial damping per unit strain rate, N s (segment: c/L)
+  cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 100.0  # N (|f_a| = |f_e| statically, 7.13)
-  servo_kp: 2000.0           # N/m
-  servo_kv: 40.0             # N s/m
+  servo_kp: 1.0e6           # N/m
+  servo_kv: 450.0             # N s/m
 simulation:
   gravity: false          # the mechanism works in a horizontal plane
-  timestep: 0.001         # s
+  timestep: 0.0005        # s: the 10 g connectors between 1e5 N/m belt pieces need it (physics builder)

@@ -17,11 +17,11 @@ cables:
   min_tension: 1.0
   max_tension: 100.0
   cable_stiffness: 2.0e4
-  cable_damping: 50.0
+  cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 150.0     # N: a spool carries the whole cable tension (f_m = f_a), up to max_tension
-  servo_kp: 2000.0
-  servo_kv: 40.0
+  servo_kp: 1.0e6
+  servo_kv: 450.0
 simulation:
   gravity: false
-  timestep: 0.001
+  timestep: 0.0005        # s: the 5 g spring carriages between 1e5 N/m cable pieces need it (physics builder)

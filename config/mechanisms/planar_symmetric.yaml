@@ -18,11 +18,11 @@ cables:
   min_tension: 1.0        # f_min kept in every cable by the controller (slack alarm at half), N
   max_tension: 100.0      # cable rating, N
   cable_stiffness: 2.0e4  # EA, N (1 mm Dyneema-like line)
-  cable_damping: 50.0     # axial damping per unit strain rate, N s
+  cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 40.0  # N (|f_m| <= f_s/2 in the workspace, Eq. 3.43)
-  servo_kp: 2000.0          # N/m
-  servo_kv: 40.0            # N s/m
+  servo_kp: 1.0e6          # N/m
+  servo_kv: 450.0            # N s/m
 simulation:
   gravity: false          # the thesis's mechanisms work in a horizontal plane
-  timestep: 0.001         # s
+  timestep: 0.0005        # s: the 5 g spring carriages between 1e5 N/m cable pieces need it (physics builder)

@@ -40,11 +40,11 @@ cables:
   min_tension: 1.0         # f_min: the tension distribution keeps every loop at >= this, N
   max_tension: 100.0       # loop rating, N
   cable_stiffness: 2.0e4   # EA, N
-  cable_damping: 50.0      # axial damping per unit strain rate, N s
+  cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 150.0  # N (f_B = -t_i s_i^T(v_i1 + v_i2), |s_i^T(v_i1 + v_i2)| < 2)
-  servo_kp: 2000.0           # N/m
-  servo_kv: 40.0             # N s/m
+  servo_kp: 1.0e6           # N/m
+  servo_kv: 630.0             # N s/m
 simulation:
   gravity: false           # horizontal plane
   timestep: 0.001          # s

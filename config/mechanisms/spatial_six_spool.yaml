@@ -12,11 +12,11 @@ cables:
   min_tension: 1.0
   max_tension: 20.0
   cable_stiffness: 2.0e4
-  cable_damping: 50.0
+  cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 40.0
-  servo_kp: 2000.0
-  servo_kv: 40.0
+  servo_kp: 1.0e6
+  servo_kv: 450.0
 simulation:
   gravity: false
   timestep: 0.001

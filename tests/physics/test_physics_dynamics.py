@@ -1,5 +1,6 @@
 """Bandwidth (ch. 6): p(t) = A sin(wt) d with k = 0 and carriages of 0.4 % of m_p (the thesis
-neglects them). The amplitude is ramped in over two periods (physics-notes 3: the thesis's
+neglects them), simulated at a 0.25 ms step: a 2 g carriage between two 1e5 N/m cable pieces
+rings at about 1.2 kHz, too fast for the default 0.5 ms step (``Simulator.notes`` says so). The amplitude is ramped in over two periods (physics-notes 3: the thesis's
 omega_max is a periodic steady state); the sliders follow the inverse kinematics with the
 velocity set-points and the feed-forward actuator forces of ``mech.dynamics``. No cable goes
 slack at 0.9 omega_max, one does at 1.15 omega_max, for Eq. 6.22 (edge normal), 6.36 (diagonal)
@@ -71,7 +72,7 @@ CASES = {
 @pytest.mark.parametrize("case", list(CASES))
 def test_no_cable_slackens_below_omega_max_and_one_does_above(case, simulator):
     name, setup = CASES[case]
-    sim = simulator(name, stiffness=0.0, carriage_mass=0.002)
+    sim = simulator(name, stiffness=0.0, carriage_mass=0.002, timestep=2.5e-4)
     mech = sim.mech
     direction, amplitude, w_max = setup(mech)
     assert mech.carriage_mass <= 0.01 * mech.end_effector_mass

@@ -9,6 +9,11 @@ import pytest
 from physics_helpers import SPRING_LOADED
 
 N_POSES = 32
+#: Cable damping (N s) of the settling tests. Equilibria do not depend on damping; the shipped
+#: cables' realistic 2.5 N s leaves some near-singular directions (e.g. planar_nonsymmetric near
+#: its lower edge, where both a-cables are nearly horizontal) with 0.4 % of critical damping, so
+#: a 5 cm/s knock would ring for tens of seconds before the equilibrium can be read.
+SETTLING_DAMPING = 50.0
 
 
 def workspace_poses(mech, n, rng, f_ext=None):
@@ -28,7 +33,7 @@ def workspace_poses(mech, n, rng, f_ext=None):
 @pytest.mark.parametrize("with_force", [False, True], ids=["no_load", "external_force"])
 @pytest.mark.parametrize("name", SPRING_LOADED)
 def test_settled_forces_match_the_statics_within_1_percent_of_fo(name, with_force, simulator):
-    sim = simulator(name)
+    sim = simulator(name, cable_damping=SETTLING_DAMPING)
     mech = sim.mech
     f_o = mech.preload
     f_ext = (np.array([0.1, -0.06, 0.04])[: mech.dof] * f_o) if with_force else None

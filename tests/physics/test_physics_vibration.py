@@ -55,7 +55,8 @@ def test_force_mode_oscillation_matches_natural_frequencies_within_3_percent(nam
 
 @pytest.mark.parametrize("name", list(POSES))
 def test_centre_frequency_is_eq_6_58_with_negligible_slider_and_carriage_masses(name, simulator):
-    sim = simulator(name, stiffness=0.0, actuator_mass=5e-4, carriage_mass=5e-4)
+    # 0.5 g bodies on 1e5 N/m cables ring at a few kHz: a 0.25 ms step keeps them stable
+    sim = simulator(name, stiffness=0.0, actuator_mass=5e-4, carriage_mass=5e-4, timestep=2.5e-4)
     mech = sim.mech
     if mech.dof == 2:
         w2_thesis = cf.eq6_58_omega2(mech.preload, mech.end_effector_mass, mech.half_width)
