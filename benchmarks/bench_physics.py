@@ -1,12 +1,13 @@
-"""Speed of the MuJoCo physics (issue 3): for each mechanism, simulated steps per second at a
-1 ms step, headless, the real-time factor, and the overhead of ``Simulator.step(n)`` against
-bare MuJoCo on the same model and state (one ``mj_step(m, d, nstep=n)`` call, and a Python loop
-of ``mj_step``). Each figure is the best of several trials (the host may be shared).
+"""Speed of the MuJoCo physics (issues 3 and 11): for each mechanism, simulated steps per second
+at its default time step (the config's ``timestep``; ``--timestep`` forces one), headless, the
+real-time factor, and the overhead of ``Simulator.step(n)`` against bare MuJoCo on the same model
+and state (one ``mj_step(m, d, nstep=n)`` call, and a Python loop of ``mj_step``). Each figure is
+the best of several trials, the variants interleaved (the host may be shared).
 
-Targets: >= 50x real time for planar_symmetric, wrapper overhead <= 1.2x. Exit code 1 if a
+Targets: >= 50x real time for every mechanism, wrapper overhead <= 1.2x. Exit code 1 if a
 target is missed.
 
-    .venv/bin/python benchmarks/bench_physics.py [--steps N] [--trials K] [MECHANISM ...]
+    .venv/bin/python benchmarks/bench_physics.py [--steps N] [--trials K] [--timestep H] [MECHANISM ...]
 """
 from __future__ import annotations
 
@@ -22,7 +23,6 @@ import mujoco  # noqa: E402
 from cableloop_sim import available_mechanisms, load_mechanism  # noqa: E402
 from cableloop_sim.physics import Simulator  # noqa: E402
 
-TIMESTEP = 0.001
 TARGET_RTF = 50.0
 TARGET_OVERHEAD = 1.2
 
@@ -39,8 +39,8 @@ def best(fns, trials: int) -> list[float]:
     return [min(t) for t in out]
 
 
-def measure(name: str, steps: int, trials: int) -> dict:
-    sim = Simulator(load_mechanism(name), timestep=TIMESTEP)
+def measure(name: str, steps: int, trials: int, timestep: float | None = None) -> dict:
+    sim = Simulator(load_mechanism(name), timestep=timestep)
     sim.reset()
     m = sim.model
     start = mujoco.MjData(m)
@@ -61,7 +61,7 @@ def measure(name: str, steps: int, trials: int) -> dict:
             mujoco.mj_step(m, bare)
 
     t_wrap, t_call, t_loop = best([wrapped, one_call, loop], trials)
-    return {"name": name, "steps_per_s": steps / t_wrap, "rtf": steps * TIMESTEP / t_wrap,
+    return {"name": name, "timestep": sim.timestep, "steps_per_s": steps / t_wrap, "rtf": steps * sim.timestep / t_wrap,
             "overhead_call": t_wrap / t_call, "overhead_loop": t_wrap / t_loop, "nefc": int(sim.data.nefc)}
 
 
@@ -70,18 +70,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("mechanisms", nargs="*", help="default: every shipped mechanism")
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--trials", type=int, default=9)
+    ap.add_argument("--timestep", type=float, default=None, help="s; default: each mechanism's config")
     args = ap.parse_args(argv)
     names = args.mechanisms or available_mechanisms()
-    print(f"MuJoCo {mujoco.__version__}, time step {TIMESTEP * 1e3:g} ms, {args.steps} steps x best of {args.trials}")
-    print(f"{'mechanism':22s} {'steps/s':>10s} {'x real time':>12s} {'step(n)/mj_step(n)':>19s} {'step(n)/loop':>13s} {'constraints':>12s}")
+    print(f"MuJoCo {mujoco.__version__}, {args.steps} steps x best of {args.trials}")
+    print(f"{'mechanism':26s} {'step ms':>8s} {'steps/s':>10s} {'x real time':>12s} {'step(n)/mj_step(n)':>19s} "
+          f"{'step(n)/loop':>13s} {'constraints':>12s}")
     ok = True
     for name in names:
-        r = measure(name, args.steps, args.trials)
-        print(f"{name:22s} {r['steps_per_s']:10.0f} {r['rtf']:12.1f} {r['overhead_call']:19.3f} {r['overhead_loop']:13.3f} {r['nefc']:12d}")
-        ok &= r["overhead_call"] <= TARGET_OVERHEAD
-        if name == "planar_symmetric":
-            ok &= r["rtf"] >= TARGET_RTF
-    print(f"targets: planar_symmetric >= {TARGET_RTF:g}x real time, wrapper overhead <= {TARGET_OVERHEAD:g}x: "
+        r = measure(name, args.steps, args.trials, args.timestep)
+        print(f"{name:26s} {r['timestep'] * 1e3:8.3g} {r['steps_per_s']:10.0f} {r['rtf']:12.1f} {r['overhead_call']:19.3f} "
+              f"{r['overhead_loop']:13.3f} {r['nefc']:12d}")
+        ok &= r["overhead_call"] <= TARGET_OVERHEAD and r["rtf"] >= TARGET_RTF
+    print(f"targets: every mechanism >= {TARGET_RTF:g}x real time, wrapper overhead <= {TARGET_OVERHEAD:g}x: "
           f"{'met' if ok else 'MISSED'}")
     return 0 if ok else 1
 

@@ -1,0 +1,158 @@
+"""Cables and servos that behave like hardware (issue 11, section 2).
+
+* A cable is an elastic one-sided element with no inertia of its own: a mass m hanging on one
+  cable of stiffness EA/L oscillates at sqrt(EA/(L m)) (the former tendon-limit cables added
+  0.03-0.33 kg of fictitious stretch inertia and rang 5-7 % low even with a stiff servo).
+* A slack cable carries exactly nothing, damper included.
+* Every shipped mechanism is stable at its default step (a step's linearised transition has
+  spectral radius <= 1) over its workspace, and the simulator says when a step is too long.
+* The slider servo holds against a hard stop at its force limit and lets go again.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cableloop_sim import load_mechanism
+from helpers import random_poses
+from physics_helpers import ALL_MECHANISMS
+
+SPOOLS = ["planar_four_spool", "spatial_six_spool"]
+
+
+def loaded_cable_oscillation(sim, j: int, load: float, pluck: float, duration: float = 0.1):
+    """End-effector on cable ``j`` alone: a load pulls P away from the cable's pulley, the cable
+    on the far side is paid out by 5 mm (slack), P is displaced by a further ``pluck`` N and let
+    go. Returns (times, displacement along the cable from its loaded equilibrium, tensions)."""
+    mech = sim.mech
+    d = mech.home - mech.anchors[j]
+    d /= np.linalg.norm(d)
+    u = (mech.anchors - mech.home) / np.linalg.norm(mech.anchors - mech.home, axis=1)[:, None]
+    far = int(np.argmax(u @ d))
+    sim.apply_force(load * d)
+    st0 = sim.reset()
+    pay_out = np.zeros(len(mech.actuator_names))
+    pay_out[far] = -0.005  # a winch reels in with +q (q = L0 - L)
+    sim.command(st0.actuator_positions + pay_out, effort=st0.actuator_forces)
+    sim.settle(velocity=1e-7)
+    x0 = sim.state().ee_position
+    sim.apply_force((load + pluck) * d)
+    sim.settle(velocity=1e-7)
+    sim.apply_force(load * d)
+    n = int(round(duration / sim.timestep))
+    t, x, T = np.empty(n), np.empty(n), np.empty((n, len(mech.cable_names)))
+    for k in range(n):
+        sim.step()
+        st = sim.state()
+        t[k], x[k], T[k] = st.time, d @ (st.ee_position - x0), st.tensions(mech.cable_names)
+    sim.apply_force(np.zeros(mech.dof))
+    sim.reset()
+    return t, x, T, far
+
+
+def crossing_frequency(t, x) -> float:
+    z = np.nonzero((x[:-1] < 0) != (x[1:] < 0))[0]
+    assert len(z) >= 4, "no oscillation"
+    tz = t[z] - x[z] * (t[z + 1] - t[z]) / (x[z + 1] - x[z])
+    return float(np.pi / np.mean(np.diff(tz)))
+
+
+@pytest.mark.parametrize("name", SPOOLS)
+def test_axial_mode_of_a_loaded_cable_is_sqrt_EA_over_L_m(name, simulator):
+    """Cable a1 alone holds the 0.5 kg end-effector against a 10 N load: it rings at
+    sqrt(EA/(L m_p)) within 5 % (L the cable's natural length, winch to P), and within 1 % of the
+    same cable with its servo-held winch in series (k = EA/L, winch mass m_w on kp)."""
+    sim = simulator(name)
+    mech = sim.mech
+    t, x, T, far = loaded_cable_oscillation(sim, 0, load=10.0, pluck=0.5)
+    w = crossing_frequency(t, x)
+    EA, m = float(mech.config["cable_stiffness"]), mech.end_effector_mass
+    L = sim.cables[0].natural_length
+    bare = np.sqrt(EA / (L * m))
+    k = EA / L
+    M, K = np.diag([m, mech.actuator_mass]), np.array([[k, k], [k, k + sim.kp]])
+    in_series = float(np.sqrt(np.min(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
+    print(f"{name}: L = {L:.4f} m, simulated {w:.2f} rad/s, sqrt(EA/(L m)) {bare:.2f} ({100 * (w / bare - 1):+.2f} %), "
+          f"with the servo-held winch {in_series:.2f} ({100 * (w / in_series - 1):+.2f} %)")
+    assert w == pytest.approx(bare, rel=0.05)
+    assert w == pytest.approx(in_series, rel=0.01)
+    # the paid-out cable stays slack: exactly no force, its damper included
+    assert np.all(T[:, far] == 0.0)
+
+
+@pytest.mark.parametrize("name", ALL_MECHANISMS)
+def test_default_step_is_stable_over_the_workspace(name):
+    """One step's linearised transition (mjd_transitionFD) has spectral radius <= 1 at the
+    reference pose and at five random poses, at the mechanism's default step; the simulator
+    notes nothing. A step twice too long is noted."""
+    from cableloop_sim.physics import Simulator
+    from cableloop_sim.physics.builder import STABILITY_TOLERANCE, step_stability
+
+    mech = load_mechanism(name)
+    sim = Simulator(mech)
+    assert not [n for n in sim.notes if "unstable" in n], sim.notes
+    P = random_poses(mech, 5, np.random.default_rng(12), shrink=0.8)
+    if name.startswith("planar_three_loop"):
+        P = P[mech.reachable(P)]
+    for p in [mech.home, *P]:
+        sim.reset(p)
+        rho = step_stability(sim.model, sim.data)
+        assert rho <= 1.0 + STABILITY_TOLERANCE, (p, rho)
+    if name in ("planar_symmetric", "planar_decoupled"):  # the two whose step is set by light bodies
+        long = Simulator(mech, timestep=4 * sim.timestep)
+        assert any("unstable" in n for n in long.notes), long.notes
+
+
+def test_servo_holds_against_a_hard_stop_at_its_force_limit_and_lets_go(simulator):
+    """A slider whose joint meets a range end (a hard stop) while its set-point lies beyond it:
+    the slider rests on the stop, the servo force saturates at max_actuator_force, nothing
+    diverges; with the set-point back inside, the slider returns there (a PD servo has no
+    integrator to wind up)."""
+    import mujoco
+
+    sim = simulator("planar_symmetric")
+    mech = sim.mech
+    m = sim.model
+    j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "slider1")
+    st = sim.reset()
+    q0 = st.actuator_positions.copy()
+    limited, rng, solref = int(m.jnt_limited[j]), m.jnt_range[j].copy(), m.jnt_solref[j].copy()
+    try:
+        m.jnt_limited[j] = 1
+        m.jnt_range[j] = [q0[0] - 0.01, q0[0] + 0.002]
+        m.jnt_solref[j] = [2 * sim.timestep, 1.0]  # as stiff as the step allows
+        target = q0 + [0.02, 0.0]  # 18 mm beyond the stop
+        sim.command(target, effort=st.actuator_forces)
+        sim.step(int(0.2 / sim.timestep))
+        st1 = sim.state()
+        fmax = sim.max_actuator_force
+        # on the stop (a soft constraint: it yields by f_max over its stiffness, a few mm for a 50 g
+        # slider), nowhere near the set-point
+        assert q0[0] + 0.002 < st1.actuator_positions[0] < q0[0] + 0.008
+        assert st1.actuator_forces[0] == pytest.approx(fmax, abs=1e-9)  # saturated
+        assert np.all(np.isfinite(st1.ee_position))
+        sim.command(q0, effort=st.actuator_forces)
+        sim.settle(max_time=10.0)  # its 30 Hz cable mode has 1.2 % of critical damping
+        st2 = sim.state()
+        assert np.abs(st2.actuator_positions - q0).max() < 1e-6
+        assert np.abs(st2.ee_position - st.ee_position).max() < 1e-6
+    finally:
+        m.jnt_limited[j], m.jnt_range[j], m.jnt_solref[j] = limited, rng, solref
+        sim.reset()
+
+
+def test_without_feed_forward_the_sliders_sit_within_f_over_kp_of_their_set_points(simulator):
+    """With kp = 1e6 N/m a 40 N static slider force costs 40 um of servo error (it was 1-5 mm at
+    the former 2 kN/m), i.e. the servo is far stiffer than the cables it drives."""
+    sim = simulator("planar_symmetric")
+    mech = sim.mech
+    assert sim.kp >= 1e5
+    p = np.array([0.12, 0.1])
+    st = sim.reset(p)
+    q = st.actuator_positions
+    sim.command(q)  # no feed-forward
+    sim.settle()
+    err = np.abs(sim.state().actuator_positions - q)
+    f_m = np.abs(mech.statics(p).actuator_forces)
+    assert np.all(err <= 1.05 * f_m / sim.kp) and err.max() < 1e-4
+    sim.reset()
