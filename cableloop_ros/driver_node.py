@@ -16,6 +16,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 
 from cableloop_sim.physics import Simulator
+from cableloop_sim.sensors import Sensors
 from msgs_py import topics
 from msgs_py.convert import force_array, joint_state, joint_state_arrays, point_stamped, time_msg, time_ns
 from msgs_py.markers import cable_marker, marker_array, pulley_markers
@@ -54,6 +55,7 @@ class DriverNode(CableloopNode):
         m = self.mech
         self.sim = Simulator(m, timestep=None if p["timestep"] <= 0 else p["timestep"])
         self.sim.reset(m.home)
+        self.sensors = Sensors.from_config(m.config, m.cable_names)  # what the robot's sensors report
         self.dt = self.sim.timestep
         self.steps_per_publish = max(1, int(round(1.0 / (p["publish_rate"] * self.dt))))
         self.marker_every = max(1, int(round(p["publish_rate"] / p["marker_rate"])))
@@ -147,17 +149,18 @@ class DriverNode(CableloopNode):
 
     def publish_state(self) -> None:
         m, st = self.mech, self.sim.state()
+        r = self.sensors.read(st)  # encoders, load cells, motion capture (cableloop_sim.sensors)
         stamp = int(round(st.time * 1e9))
         self._stamp_ns = stamp
         self._pub_clock.publish(topics.CLOCK.msg_class(clock=time_msg(stamp)))
-        pos = np.concatenate([st.actuator_positions, st.spring_deformations, st.ee_position])
-        vel = np.concatenate([st.actuator_velocities, np.zeros(len(m.spring_names)), st.ee_velocity])
+        pos = np.concatenate([r.actuator_positions, r.spring_deformations, r.ee_position])
+        vel = np.concatenate([r.actuator_velocities, np.zeros(len(m.spring_names)), st.ee_velocity])
         eff = np.concatenate([st.actuator_forces, st.spring_forces, np.zeros(m.dof)])
         self._pub_js.publish(joint_state(self.joint_names, pos, vel, eff, stamp))
         lengths = [st.cable_lengths[n] for n in m.cable_names]
-        tensions = [st.cable_tensions[n] for n in m.cable_names]
+        tensions = r.tensions.tolist()
         self._pub_ten.publish(joint_state(m.cable_names, lengths, None, tensions, stamp))
-        self._pub_ee.publish(point_stamped(st.ee_position, self.frame, stamp))
+        self._pub_ee.publish(point_stamped(r.ee_position, self.frame, stamp))
         if self.publishes % self.marker_every == 0:
             self._publish_markers(st, stamp, tensions)
         self.publishes += 1

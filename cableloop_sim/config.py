@@ -61,6 +61,24 @@ def vector(doc: str, length: int | None = None, **kw: Any) -> Field:
 
 Schema = Mapping[str, Mapping[str, Field]]
 
+
+def _sensor_fields() -> dict[str, Field]:
+    """The ``sensors`` section: ``<group>_noise|bias|resolution|latency`` and ``sensor_seed``."""
+    groups = (("encoder", "slider and spring-carriage encoders", "m"), ("load_cell", "cable load cells", "N"),
+              ("mocap", "end-effector position (motion capture, the ground truth)", "m"))
+    out: dict[str, Field] = {}
+    for group, what, unit in groups:
+        out[f"{group}_noise"] = nonnegative(f"{what}: standard deviation of each reading's Gaussian noise, {unit}",
+                                            required=False, default=0.0)
+        out[f"{group}_bias"] = real(f"{what}: constant offset, {unit}", required=False, default=0.0)
+        out[f"{group}_resolution"] = nonnegative(f"{what}: quantisation step (one count; 0: none), {unit}",
+                                                 required=False, default=0.0)
+        out[f"{group}_latency"] = nonnegative(f"{what}: delay of the readings (rounded up to whole publish periods), s",
+                                              required=False, default=0.0)
+    out["sensor_seed"] = Field(int, "seed of the sensors' noise (each group draws its own stream)",
+                               lambda v: v >= 0, ">= 0", required=False, default=0)
+    return out
+
 # Sections shared by every family: masses, cable limits, actuators and simulation settings.
 COMMON_SCHEMA: dict[str, dict[str, Field]] = {
     "masses": {
@@ -83,6 +101,9 @@ COMMON_SCHEMA: dict[str, dict[str, Field]] = {
         "gravity": flag("gravity on (-y for planar, -z for spatial mechanisms)", required=False, default=False),
         "timestep": positive("MuJoCo time step, s", required=False, default=0.001),
     },
+    # What the simulated robot's sensors report (cableloop_sim.sensors): per group a chain
+    # noise -> bias -> quantisation -> latency; all 0 (exact readings) unless set.
+    "sensors": _sensor_fields(),
 }
 
 # Header keys every file has.

@@ -458,7 +458,7 @@ class ModelBuilder:
                     for site in branch:
                         span.wrap_site(site)
                 span.rgba = COLOURS["span"]
-        self._sensors()
+        sensors = self._sensors()
         self._camera()
         model = spec.compile()  # a first compile for the tendon lengths at qpos0
         data = mj.MjData(model)
@@ -483,7 +483,7 @@ class ModelBuilder:
             cables.append(CableConstants(c.name, L_geom, L_nat, T_home, L_el, k, b, dict(c.coefficients),
                                          c.span is not None))
         model = spec.compile()
-        return BuiltModel(spec, model, self, cables)
+        return BuiltModel(spec, model, self, cables, sensors)
 
     def _elastic(self, name: str) -> Any:
         """The actuator that is cable ``name``'s elasticity (see the module docstring); its bias
@@ -500,25 +500,37 @@ class ModelBuilder:
         act.group = CABLE_GROUP
         return act
 
-    def _sensors(self) -> None:
+    def _sensors(self) -> dict[str, list[str]]:
+        """MuJoCo sensors for every reading of the simulator, returned as the map
+        ``SimState field -> sensor names`` (in the mechanism's name order) that the simulator
+        reads and :mod:`cableloop_sim.sensors` refers to."""
         mj = self.mj
         S, O = mj.mjtSensor, mj.mjtObj
-        add = self.spec.add_sensor
+        out: dict[str, list[str]] = {}
+
+        def add(field: str, name: str, kind: Any, objtype: Any, objname: str) -> None:
+            self.spec.add_sensor(name=name, type=kind, objtype=objtype, objname=objname)
+            out.setdefault(field, []).append(name)
+
         for j in self.ee_joints:
-            add(name=f"{j}_pos", type=S.mjSENS_JOINTPOS, objtype=O.mjOBJ_JOINT, objname=j)
-            add(name=f"{j}_vel", type=S.mjSENS_JOINTVEL, objtype=O.mjOBJ_JOINT, objname=j)
+            add("ee_position", f"{j}_pos", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, j)
+            add("ee_velocity", f"{j}_vel", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, j)
         for a in self.servos:
-            add(name=f"{a}_pos", type=S.mjSENS_JOINTPOS, objtype=O.mjOBJ_JOINT, objname=a)
-            add(name=f"{a}_vel", type=S.mjSENS_JOINTVEL, objtype=O.mjOBJ_JOINT, objname=a)
-            add(name=f"{a}_force", type=S.mjSENS_ACTUATORFRC, objtype=O.mjOBJ_ACTUATOR, objname=a)
-        for s in self.springs:
-            add(name=f"{s}_pos", type=S.mjSENS_JOINTPOS, objtype=O.mjOBJ_JOINT, objname=s)
-            add(name=f"{s}_force", type=S.mjSENS_ACTUATORFRC, objtype=O.mjOBJ_ACTUATOR, objname=s)
+            add("actuator_positions", f"{a}_pos", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, a)
+            add("actuator_velocities", f"{a}_vel", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, a)
+            add("actuator_forces", f"{a}_force", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, a)
+        for sp in self.springs:
+            add("spring_deformations", f"{sp}_pos", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, sp)
+            add("spring_forces", f"{sp}_force", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, sp)
         for c in self.cables:
-            add(name=f"tension_{c.name}", type=S.mjSENS_ACTUATORFRC, objtype=O.mjOBJ_ACTUATOR, objname=f"elastic_{c.name}")
-            add(name=f"length_{c.name}", type=S.mjSENS_TENDONPOS, objtype=O.mjOBJ_TENDON, objname=f"cable_{c.name}")
+            add("cable_tensions", f"tension_{c.name}", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, f"elastic_{c.name}")
+            add("piece_lengths", f"length_{c.name}", S.mjSENS_TENDONPOS, O.mjOBJ_TENDON, f"cable_{c.name}")
             if c.span is not None:
-                add(name=f"span_{c.name}", type=S.mjSENS_TENDONPOS, objtype=O.mjOBJ_TENDON, objname=f"span_{c.name}")
+                add("span_lengths", f"span_{c.name}", S.mjSENS_TENDONPOS, O.mjOBJ_TENDON, f"span_{c.name}")
+        out["cable_lengths"] = [f"span_{c.name}" if c.span is not None else f"length_{c.name}" for c in self.cables]
+        for field in ("spring_deformations", "spring_forces", "span_lengths"):
+            out.setdefault(field, [])
+        return out
 
     def _camera(self, fovy: float = 45.0) -> None:
         """The ``overview`` camera: framing the bounding sphere of every fixed point and rail."""
@@ -556,6 +568,8 @@ class BuiltModel:
     model: Any
     builder: ModelBuilder
     cables: list[CableConstants]
+    #: SimState field -> the MuJoCo sensors it is read from, in the mechanism's name order
+    sensors: dict[str, list[str]] = field(default_factory=dict)
 
 
 #: Spectral radius above 1 that :func:`step_stability` still calls stable (finite differences).

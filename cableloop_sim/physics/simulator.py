@@ -108,18 +108,9 @@ class Simulator:
         self._follow_v = np.array([dof_adr(n) for n in follow], dtype=int)
         self._follow_rows = np.array(list(follow.values())).reshape(len(follow), self.dof)
         sensor = lambda n: int(m.sensor_adr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_SENSOR, n)])  # noqa: E731
-        ee = built.builder.ee_joints
-        self._s = {
-            "ee_pos": [sensor(f"{j}_pos") for j in ee], "ee_vel": [sensor(f"{j}_vel") for j in ee],
-            "act_pos": [sensor(f"{a}_pos") for a in self.actuator_names],
-            "act_vel": [sensor(f"{a}_vel") for a in self.actuator_names],
-            "act_force": [sensor(f"{a}_force") for a in self.actuator_names],
-            "spring_pos": [sensor(f"{s}_pos") for s in self.spring_names],
-            "spring_force": [sensor(f"{s}_force") for s in self.spring_names],
-            "tension": [sensor(f"tension_{c}") for c in self.cable_names],
-            "span": [sensor(f"span_{c.name}") if c.has_span else sensor(f"length_{c.name}") for c in built.cables],
-            "length": [sensor(f"length_{c}") for c in self.cable_names],
-        }
+        #: SimState field -> MuJoCo sensor names (the built model's map; cableloop_sim.sensors)
+        self.sensor_names = {k: list(v) for k, v in built.sensors.items()}
+        self._s = {k: [sensor(n) for n in names] for k, names in self.sensor_names.items()}
         self._s = {k: np.array(v, dtype=int) for k, v in self._s.items()}
         self._cable_tendons = np.array([mj.mj_name2id(m, mj.mjtObj.mjOBJ_TENDON, f"cable_{c}") for c in self.cable_names], dtype=int)
         # guides: servo ones first, then the passive ones (carriages, connectors ...)
@@ -345,24 +336,24 @@ class Simulator:
             self._cache = (float(self.data.time), np.array(self.data.sensordata))
         t, s = self._cache
         g = self._s
-        tension = s[g["tension"]]
+        tension = s[g["cable_tensions"]]
         names = self.cable_names
         return SimState(
             time=t,
-            ee_position=s[g["ee_pos"]], ee_velocity=s[g["ee_vel"]],
-            actuator_positions=s[g["act_pos"]], actuator_velocities=s[g["act_vel"]],
-            actuator_forces=s[g["act_force"]],
-            spring_deformations=s[g["spring_pos"]], spring_forces=-s[g["spring_force"]],
+            ee_position=s[g["ee_position"]], ee_velocity=s[g["ee_velocity"]],
+            actuator_positions=s[g["actuator_positions"]], actuator_velocities=s[g["actuator_velocities"]],
+            actuator_forces=s[g["actuator_forces"]],
+            spring_deformations=s[g["spring_deformations"]], spring_forces=-s[g["spring_forces"]],
             cable_tensions=dict(zip(names, tension.tolist())),
-            cable_lengths=dict(zip(names, (s[g["span"]] + self._span_offset).tolist())),
+            cable_lengths=dict(zip(names, (s[g["cable_lengths"]] + self._span_offset).tolist())),
             slack=dict(zip(names, (tension < self.slack_tension).tolist())),
-            piece_lengths=dict(zip(names, s[g["length"]].tolist())),
+            piece_lengths=dict(zip(names, s[g["piece_lengths"]].tolist())),
         )
 
     def tensions(self) -> np.ndarray:
         """Cable tensions at the last step (no re-evaluation), in ``mech.cable_names`` order:
         cheap enough to call between steps."""
-        return np.array(self.data.sensordata[self._s["tension"]])
+        return np.array(self.data.sensordata[self._s["cable_tensions"]])
 
     # ------------------------------------------------------------------ output
     def render_png(self, path: Any, width: int = 640, height: int = 480, camera: str = "overview") -> str:
