@@ -107,7 +107,9 @@ class DriverNode(CableloopNode):
             return
         t_sp, q, v, f = self._setpoint
         t = self.sim.time
-        ahead = q if v is None else q + v * max(0.0, t - t_sp)  # extrapolate between set-points
+        # the set-point's trajectory at the present time, also before its stamp (a lock-step
+        # kinematics cycle may stamp it ahead): a stiff servo turns any lead into force
+        ahead = q if v is None else q + v * (t - t_sp)
         self.sim.command(ahead, velocity=v, effort=f)
 
     def advance(self, seconds: float) -> None:

@@ -322,7 +322,7 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", key):
             raise ConfigError(f"--set {item!r}: {key!r} is not a parameter name")
         try:
-            value = yaml.safe_load(text)
+            value = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass (reads 1e-5 as a number)
         except yaml.YAMLError as exc:
             raise ConfigError(f"--set {item!r}: the value is not readable ({exc})") from exc
         if isinstance(value, str) and value.strip().lower() in ("nan", "inf", "-inf", "+inf", "infinity"):

@@ -195,3 +195,13 @@ def test_the_driver_publishes_the_corrupted_readings(cableloop_suite):
     # the ee axes of joint_states are the same motion-capture reading
     js = joint_state_arrays(seen["js"][common[-1]], ["ee_x", "ee_y"])
     np.testing.assert_array_equal(js.position, point_array(seen["ee"][common[-1]], mech.dof, frame_ids=None))
+
+
+def test_sensor_settings_from_the_command_line_read_1e_5_as_a_number():
+    """``--set encoder_resolution=1e-5`` (YAML 1.1 would read '1e-5' as a string)."""
+    from cableloop_sim.config import parse_overrides
+
+    over = parse_overrides(["encoder_resolution=1e-5", "load_cell_noise=0.2", "sensor_seed=4"])
+    assert over == {"encoder_resolution": 1e-5, "load_cell_noise": 0.2, "sensor_seed": 4}
+    mech = load_mechanism("planar_symmetric", **over)
+    assert Sensors.from_config(mech.config).models["encoders"].resolution == 1e-5

@@ -368,13 +368,26 @@ class ModelBuilder:
 
     # ------------------------------------------------------------------ actuators
     def servo(self, guide: Guide) -> None:
-        """Position servo on a slider: f = kp (ctrl - q) - kv q_dot, clamped to +-max_actuator_force.
-        (The simulator folds velocity and feed-forward setpoints into ctrl, and switches the
-        same actuator to a pure force actuator in force mode.)"""
+        """Position servo on a slider (a drive that interpolates its set-point):
+        f = kp (r - q) - kv q_dot, clamped to +-max_actuator_force, with the reference r the
+        actuator's activation, integrating ctrl: the simulator writes r at each command (the
+        position set-point with the velocity and force feed-forward folded in) and ctrl = the
+        velocity set-point, so that r advances at that velocity between commands instead of
+        standing still (at kp = 1e6 N/m a set-point held for a 4 ms publish period while the
+        slider moves at 0.1 m/s would be a 400 N step). In force mode the same actuator is a
+        pure force actuator (gain 1, no bias, r = the force).
+
+        Stability: kp = 1e6 N/m on a 50 g slider rings at 4.5 krad/s, beyond an explicit 0.5 ms
+        step (omega h = 2.2); MuJoCo's implicit integrators take kv implicitly, which keeps it
+        stable for omega h < 2 zeta + 2 sqrt(1 + zeta^2) (3.0 at the shipped zeta = 0.4). While
+        the force saturates MuJoCo drops that derivative (the force is then constant), so a
+        saturated servo is explicit; kv h / m_slider < 2 keeps its damping stable then."""
         mj = self.mj
         cfg = self.mech.config
         kp, kv, fmax = float(cfg["servo_kp"]), float(cfg["servo_kv"]), float(cfg["max_actuator_force"])
         act = self.spec.add_actuator(name=guide.name, trntype=mj.mjtTrn.mjTRN_JOINT, target=guide.name)
+        act.dyntype = mj.mjtDyn.mjDYN_INTEGRATOR
+        act.actlimited = mj.mjtLimited.mjLIMITED_FALSE
         act.gaintype = mj.mjtGain.mjGAIN_FIXED
         act.gainprm[0] = kp
         act.biastype = mj.mjtBias.mjBIAS_AFFINE

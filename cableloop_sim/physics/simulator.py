@@ -14,7 +14,8 @@ module) and offers:
   (force mode: holding the settled forces). At a pose the cables cannot hold (a model tension
   below 0) that cable goes slack and P leaves p, as the real robot would.
 * ``command(position, velocity=None, effort=None)``: position mode: setpoints, optional velocity
-  setpoints and feed-forward forces, f = kp (q_d - q) + kv (v_d - q_dot) + effort; force mode:
+  setpoints and feed-forward forces, f = kp (q_d - q) + kv (v_d - q_dot) + effort, where q_d
+  advances at v_d until the next command (the drive interpolates its set-point); force mode:
   actuator forces (``position`` is then the force, ``effort`` is added). Ordered by
   ``mech.actuator_names``; forces are clamped to +-``max_actuator_force``.
 * ``set_actuator_mode('position' | 'force')``: switching keeps the present actuator force (force
@@ -27,9 +28,16 @@ module) and offers:
 * ``render_png(path, width, height)``: headless picture from the ``overview`` camera, cables
   coloured by tension (red when slack).
 
-A cable is *slack* when it carries no tension: its limit constraint is inactive, so its tension
-is exactly 0; the flag uses ``slack_tension`` (1e-3 N) so that a float residue never counts as
-taut. (``min_tension`` of the config is the monitor's stricter working threshold.)
+A cable is *slack* when it carries no tension: its elastic actuator is clamped at 0, so its
+tension is exactly 0; the flag uses ``slack_tension`` (1e-3 N) so that a float residue never
+counts as taut. (``min_tension`` of the config is the monitor's stricter working threshold.)
+
+Hardware-like defaults (issue 11): the slider servos are stiff (config ``servo_kp`` 1e6 N/m, so
+the cables, not the servos, set the robot's stiffness; their force range is
+``max_actuator_force``), the cables have no inertia of their own (:mod:`.builder`), and the
+shipped time steps keep every mechanism stable (``notes`` says when a step is too long for the
+lightest bodies, from the spectral radius of one linearised step, :func:`.builder.step_stability`).
+``state()`` is the exact state; what the robot's sensors report is :mod:`cableloop_sim.sensors`.
 """
 from __future__ import annotations
 
@@ -94,6 +102,7 @@ class Simulator:
         self.actuator_names = list(mech.actuator_names)
         self.spring_names = list(mech.spring_names)
         self._act = np.array([mj.mj_name2id(m, mj.mjtObj.mjOBJ_ACTUATOR, n) for n in self.actuator_names], dtype=int)
+        self._ref = m.actuator_actadr[self._act].astype(int)  # the servos' references (mjData.act)
         self._ee_body = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "end_effector")
         joint_adr = lambda n: int(m.jnt_qposadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, n)])  # noqa: E731
         self._q_ee = np.array([joint_adr(j) for j in built.builder.ee_joints], dtype=int)
@@ -217,12 +226,16 @@ class Simulator:
         f = np.zeros(n) if effort is None else self._vector(effort, n, "effort")
         if self._mode == "position":
             v = np.zeros(n) if velocity is None else self._vector(velocity, n, "velocity")
-            ctrl = x + (self.kv * v + f) / self.kp
+            self._set_reference(x + (self.kv * v + f) / self.kp, v)
         else:
             if velocity is not None:
                 raise InputError("velocity setpoints need position mode (the actuators are in force mode)")
-            ctrl = x + f
-        self.data.ctrl[self._act] = ctrl
+            self._set_reference(x + f, np.zeros(n))
+
+    def _set_reference(self, reference: np.ndarray, rate: np.ndarray) -> None:
+        """The servos' reference r (their activation) and its rate between commands (ctrl)."""
+        self.data.act[self._ref] = reference
+        self.data.ctrl[self._act] = rate
         self._cache = None
 
     def stretch_compensation(self, tensions: Any) -> np.ndarray:
@@ -267,11 +280,7 @@ class Simulator:
         force = self.data.actuator_force[self._act].copy()
         q = self.data.qpos[self._q_act].copy()
         self._set_mode(mode)
-        if mode == "force":
-            self.data.ctrl[self._act] = force
-        else:
-            self.data.ctrl[self._act] = q + force / self.kp
-        self._cache = None
+        self._set_reference(force if mode == "force" else q + force / self.kp, np.zeros(len(self._act)))
 
     def _set_mode(self, mode: str) -> None:
         m = self.model

@@ -30,8 +30,8 @@ cables:
   cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 150.0  # N (f_B = -t_i s_i^T(v_i1 + v_i2), |s_i^T(v_i1 + v_i2)| < 2)
-  servo_kp: 1.0e6           # N/m
-  servo_kv: 630.0             # N s/m
+  servo_kp: 1.0e6           # N/m: far stiffer than the cables, which set the robot's stiffness
+  servo_kv: 380.0           # N s/m: under 2 m_slider / timestep (stable while the force saturates), zeta ~ 0.4-0.6 on kp
 simulation:
   gravity: false           # horizontal plane
-  timestep: 0.001          # s
+  timestep: 0.0005        # s: stable with the stiff servo and the light carriages (Simulator.notes)

@@ -19,8 +19,8 @@ cables:
   cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 40.0
-  servo_kp: 1.0e6
-  servo_kv: 450.0
+  servo_kp: 1.0e6           # N/m: far stiffer than the cables, which set the robot's stiffness
+  servo_kv: 180.0           # N s/m: under 2 m_slider / timestep (stable while the force saturates), zeta ~ 0.4-0.6 on kp
 simulation:
   gravity: false
-  timestep: 0.0005        # s: the 5 g spring carriages between 1e5 N/m cable pieces need it (physics builder)
+  timestep: 0.0005        # s: stable with the stiff servo and the light carriages (Simulator.notes)

@@ -156,3 +156,35 @@ def test_without_feed_forward_the_sliders_sit_within_f_over_kp_of_their_set_poin
     f_m = np.abs(mech.statics(p).actuator_forces)
     assert np.all(err <= 1.05 * f_m / sim.kp) and err.max() < 1e-4
     sim.reset()
+
+
+@pytest.mark.parametrize("name", ALL_MECHANISMS)
+def test_servo_recovers_from_saturation_without_chatter(name, simulator):
+    """A 2 mm set-point jump (2 kN at kp = 1e6 N/m) saturates the servo; once the set-point is
+    back, the servo leaves saturation for good and its force changes smoothly from step to step
+    (a servo too stiff for its step would flip between +-f_max), while the cables ring; the
+    slider returns to within 1 um of its set-point."""
+    sim = simulator(name)
+    mech = sim.mech
+    fmax = sim.max_actuator_force
+    st0 = sim.reset()
+    jump = np.zeros(len(mech.actuator_names))
+    jump[0] = 2e-3
+    sim.command(st0.actuator_positions + jump, effort=st0.actuator_forces)
+    peak = 0.0
+    for _ in range(int(round(0.01 / sim.timestep))):
+        sim.step()
+        peak = max(peak, abs(sim.state().actuator_forces[0]))
+    assert peak == pytest.approx(fmax)
+    sim.command(st0.actuator_positions, effort=st0.actuator_forces)
+    sim.step(int(round(0.1 / sim.timestep)))
+    f = []
+    for _ in range(int(round(0.1 / sim.timestep))):
+        sim.step()
+        f.append(sim.state().actuator_forces.copy())
+    f = np.array(f)
+    assert np.all(np.abs(f) < fmax)
+    assert np.abs(np.diff(f, axis=0)).max() < 0.25 * fmax
+    sim.settle(max_time=10.0)
+    assert np.abs(sim.state().actuator_positions - st0.actuator_positions).max() < 1e-6
+    sim.reset()
