@@ -15,8 +15,10 @@ cables:
   cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 40.0
-  servo_kp: 1.0e6           # N/m: far stiffer than the cables, which set the robot's stiffness
-  servo_kv: 180.0           # N s/m: under 2 m_slider / timestep (stable while the force saturates), zeta ~ 0.4-0.6 on kp
+  servo_kp: 2000.0            # N/m: soft on purpose: a redundantly actuated robot held by stiff position servos
+                             # keeps the internal tension its set-points imply (rigid IK: about 60 % of the
+                             # model's 1 N minimum away from home), not the feed-forward one; see the README
+  servo_kv: 40.0              # N s/m
 simulation:
   gravity: false
-  timestep: 0.0005        # s: stable with the stiff servo and the light carriages (Simulator.notes)
+  timestep: 0.001         # s

@@ -61,8 +61,9 @@ def crossing_frequency(t, x) -> float:
 def test_axial_mode_of_a_loaded_cable_is_sqrt_EA_over_L_m(name, simulator):
     """Cable a1 alone holds the 0.5 kg end-effector against a 10 N load: it rings at
     sqrt(EA/(L m_p)) within 5 % (L the cable's natural length, winch to P), and within 1 % of the
-    same cable with its servo-held winch in series (k = EA/L, winch mass m_w on kp)."""
-    sim = simulator(name)
+    same cable with its servo-held winch in series (k = EA/L, winch mass m_w on kp). The winch
+    is held by a stiff servo (the spools ship with a soft one, see their configs)."""
+    sim = simulator(name, servo_kp=1e6, servo_kv=180.0, timestep=5e-4)
     mech = sim.mech
     t, x, T, far = loaded_cable_oscillation(sim, 0, load=10.0, pluck=0.5)
     w = crossing_frequency(t, x)
@@ -160,7 +161,7 @@ def test_without_feed_forward_the_sliders_sit_within_f_over_kp_of_their_set_poin
 
 @pytest.mark.parametrize("name", ALL_MECHANISMS)
 def test_servo_recovers_from_saturation_without_chatter(name, simulator):
-    """A 2 mm set-point jump (2 kN at kp = 1e6 N/m) saturates the servo; once the set-point is
+    """A set-point jump of 5 f_max/kp (0.2 mm at kp = 1e6 N/m) saturates the servo; once the set-point is
     back, the servo leaves saturation for good and its force changes smoothly from step to step
     (a servo too stiff for its step would flip between +-f_max), while the cables ring; the
     slider returns to within 1 um of its set-point."""
@@ -169,10 +170,10 @@ def test_servo_recovers_from_saturation_without_chatter(name, simulator):
     fmax = sim.max_actuator_force
     st0 = sim.reset()
     jump = np.zeros(len(mech.actuator_names))
-    jump[0] = 2e-3
+    jump[0] = 5 * fmax / sim.kp
     sim.command(st0.actuator_positions + jump, effort=st0.actuator_forces)
     peak = 0.0
-    for _ in range(int(round(0.01 / sim.timestep))):
+    for _ in range(int(round(0.005 / sim.timestep))):
         sim.step()
         peak = max(peak, abs(sim.state().actuator_forces[0]))
     assert peak == pytest.approx(fmax)
