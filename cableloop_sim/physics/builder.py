@@ -30,16 +30,20 @@ the actuator force is the tension
 (the force range [0, inf) clamps it; a slack cable carries exactly 0, and so does its damper).
 No constraint is involved, so the cable adds no inertia: the stretch modes are those of the
 bodies' own masses (the earlier tendon-limit formulation added d/((1 - d) A0) of fictitious
-stretch inertia per cable to stay stable, 0.03-0.33 kg against a 0.5 kg end-effector). The
-stiffness is explicit, the damping is integrated implicitly by ``implicitfast`` (MuJoCo includes
-the actuator's velocity derivative while it is not clamped), which is what keeps a 5 g carriage
-between two 1e5 N/m cables stable at 1 ms: its mode is overdamped, and implicit Euler damps it
-instead of amplifying it. MuJoCo keeps only the part of that derivative inside one kinematic tree
-(every guide is its own tree), so light bodies coupled to each other by stiff cables (ch. 7's
-connectors and edge sliders) need a shorter step; :func:`step_stability` measures it and the
-simulator notes a step that is unstable at the reference pose. The one approximation of the clamp: while a slack cable is
-being pulled straight fast enough that c L_dot > EA |L - L_n| it already pulls, i.e. within
-c/EA (2.5 ms at the default cable) of its becoming taut; that force is dissipative.
+stretch inertia per cable to stay stable, 0.03-0.33 kg against a 0.5 kg end-effector).
+
+Time step. The cable's stiffness is integrated explicitly; its damping implicitly by
+``implicitfast`` (MuJoCo includes the actuator's velocity derivative while it is not clamped),
+but only the part of that derivative inside one kinematic tree, and every guide is its own
+tree. The dropped cross terms act like an extra inertia h c/L per joint in motions that do not
+stretch the cable (a rigid loop motion), which is why the shipped damping is the realistic
+2.5 N s (about 2 % of critical for the end-effector's axial mode; 0.2 % frequency error of the
+rigid modes at 0.5 ms, 4 % at the former 50 N s), and why light bodies between stiff cables
+(5 g carriages, ch. 7's 10 g connectors) need a 0.5 ms step: :func:`step_stability` measures a
+step's stability and the simulator notes a step that is unstable at the reference pose. The one
+approximation of the clamp: while a slack cable is being pulled straight fast enough that
+c L_dot > EA |L - L_n| it already pulls, i.e. within c/EA (0.13 ms at the default cable) of its
+becoming taut; that force is dissipative.
 
 Natural lengths: the robot is assembled at the reference pose P_o with its static tensions, i.e.
 ``L_n = L(P_o) / (1 + T(P_o)/EA)``, so the rigid inverse kinematics is exact at P_o. A route drawn
@@ -454,14 +458,13 @@ class ModelBuilder:
             if not c.closed:
                 raise ConfigError(f"cable {c.name}: route not closed")
         spec = self.spec
-        tendons, elastic = [], []
+        elastic = []
         for c in self.cables:
             t = spec.add_tendon(name=f"cable_{c.name}")
             for s in c.sites:
                 t.wrap_site(s)
             t.width = 0.004 * self.scale
             t.rgba = COLOURS["cable"]
-            tendons.append(t)
             elastic.append(self._elastic(c.name))
             if c.span is not None:
                 span = spec.add_tendon(name=f"span_{c.name}")

@@ -17,7 +17,7 @@ cables:
 actuators:
   max_actuator_force: 40.0
   servo_kp: 2000.0            # N/m: soft on purpose: a redundantly actuated robot held by stiff position servos
-                             # keeps the internal tension its set-points imply (rigid IK: about 60 % of the
+                             # keeps the internal tension its set-points imply (rigid IK: 40-80 % of the
                              # model's 1 N minimum away from home), not the feed-forward one; see the README
   servo_kv: 40.0              # N s/m
 simulation:
