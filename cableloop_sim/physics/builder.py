@@ -69,6 +69,8 @@ from ..mechanism import GRAVITY, Mechanism
 
 #: The cables' force range upper bound, N: no breaking strength is modelled.
 CABLE_FORCE_MAX = 1e12
+#: Time constant of the guides' hard stops (joint limits), in time steps (MuJoCo advises >= 2).
+STOP_TIMECONST_STEPS = 2.0
 #: Actuator group of the cables' elasticity (hidden in MuJoCo's viewer, which shows groups 0-2).
 CABLE_GROUP = 3
 
@@ -337,7 +339,9 @@ class ModelBuilder:
               home: float = 0.0, rail: tuple[float, float] | None = None) -> Guide:
         """A body on a slide joint through ``origin`` (q = 0) along ``axis``, at q = ``home`` in
         the reference configuration (the joint's ``ref``, so that qpos0 is the reference pose);
-        a rail is drawn over ``rail`` = (q_lo, q_hi) (default +-travel). A massless guide gets
+        a rail is drawn over ``rail`` = (q_lo, q_hi) (default +-(travel + clearance/2)), and its
+        ends are the joint's hard stops (range; the guide pulleys sit a further clearance/2
+        beyond, so a cable segment never shrinks to nothing). A massless guide gets
         1e-4 m_p so that MuJoCo can integrate it. Gravity is compensated on guides
         (``gravcomp``): as in the analytic model, only the end-effector has weight."""
         mj = self.mj
@@ -348,12 +352,18 @@ class ModelBuilder:
         body = self.spec.worldbody.add_body(name=name, pos=origin + home * axis, mass=mass,
                                             inertia=[1e-6 * mass * self.scale**2] * 3, gravcomp=1.0)
         body.explicitinertial = True
-        body.add_joint(name=name, type=mj.mjtJoint.mjJNT_SLIDE, axis=axis, ref=float(home))
+        lo, hi = (-travel - 0.5 * self.clearance, travel + 0.5 * self.clearance) if rail is None else rail
+        joint = body.add_joint(name=name, type=mj.mjtJoint.mjJNT_SLIDE, axis=axis, ref=float(home))
+        # the rail's ends are hard stops (a slider's travel, a spring's stroke), as stiff as the
+        # step resolves (MuJoCo's smallest recommended time constant, two steps, critically
+        # damped); outside the workspace's needs, so inactive while the robot works
+        joint.limited = mj.mjtLimited.mjLIMITED_TRUE
+        joint.range = [float(lo), float(hi)]
+        joint.solref_limit = [STOP_TIMECONST_STEPS * self.timestep, 1.0]
         half = 0.025 * self.scale
         body.add_geom(name=name, type=mj.mjtGeom.mjGEOM_BOX, size=[half, half, half],
                       rgba=COLOURS["carriage" if kind == "carriage" else "slider"], contype=0,
                       conaffinity=0, group=1)
-        lo, hi = (-travel - 0.5 * self.clearance, travel + 0.5 * self.clearance) if rail is None else rail
         self._points += [origin + lo * axis, origin + hi * axis]
         self.spec.worldbody.add_geom(name=f"{name}_rail", type=mj.mjtGeom.mjGEOM_CAPSULE,
                                      fromto=np.concatenate([origin + lo * axis, origin + hi * axis]),

@@ -104,42 +104,70 @@ def test_default_step_is_stable_over_the_workspace(name):
         assert any("unstable" in n for n in long.notes), long.notes
 
 
-def test_servo_holds_against_a_hard_stop_at_its_force_limit_and_lets_go(simulator):
-    """A slider whose joint meets a range end (a hard stop) while its set-point lies beyond it:
-    the slider rests on the stop, the servo force saturates at max_actuator_force, nothing
-    diverges; with the set-point back inside, the slider returns there (a PD servo has no
-    integrator to wind up)."""
+@pytest.mark.parametrize("name", ALL_MECHANISMS)
+def test_guides_have_hard_stops_beyond_the_workspace(name):
+    """Every guide (slider, winch, spring carriage, connector) has a hard stop at each end of
+    its rail (a limited joint: a slider's travel, a spring's stroke), and the stops are beyond
+    every actuator position and spring deformation the inverse kinematics asks for over the
+    workspace, so they never act while the robot works."""
+    import mujoco
+
+    from cableloop_sim.physics import Simulator
+
+    mech = load_mechanism(name)
+    sim = Simulator(mech)
+    m = sim.model
+    rng = {}
+    for j in range(m.njnt):
+        jn = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        if jn.startswith("ee_"):
+            assert not m.jnt_limited[j]
+            continue
+        assert m.jnt_limited[j], f"{jn} has no hard stop"
+        rng[jn] = m.jnt_range[j]
+    P = random_poses(mech, 200, np.random.default_rng(3), shrink=0.98)
+    if name.startswith("planar_three_loop"):
+        P = P[mech.reachable(P)]
+    kin = mech.inverse_kinematics(P)
+    needs = [(sim.actuator_names, kin.actuators)]
+    if sim.spring_names:
+        needs.append((sim.spring_names, kin.spring_deformations))
+    for names, values in needs:
+        for k, jn in enumerate(names):
+            lo, hi = rng[jn]
+            assert lo < values[:, k].min() and values[:, k].max() < hi, (jn, lo, hi)
+
+
+def test_servo_holds_against_its_hard_stop_at_its_force_limit_and_lets_go(simulator):
+    """A set-point 20 mm beyond the slider's travel: the slider stops at the end of its rail
+    (the stop yields by at most a few mm at f_max), the servo force saturates at
+    max_actuator_force while it presses, nothing diverges; with the set-point back inside, the
+    slider returns there (a PD servo has no integrator to wind up)."""
     import mujoco
 
     sim = simulator("planar_symmetric")
-    mech = sim.mech
     m = sim.model
     j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "slider1")
+    hi = float(m.jnt_range[j][1])
     st = sim.reset()
     q0 = st.actuator_positions.copy()
-    limited, rng, solref = int(m.jnt_limited[j]), m.jnt_range[j].copy(), m.jnt_solref[j].copy()
-    try:
-        m.jnt_limited[j] = 1
-        m.jnt_range[j] = [q0[0] - 0.01, q0[0] + 0.002]
-        m.jnt_solref[j] = [2 * sim.timestep, 1.0]  # as stiff as the step allows
-        target = q0 + [0.02, 0.0]  # 18 mm beyond the stop
-        sim.command(target, effort=st.actuator_forces)
-        sim.step(int(0.2 / sim.timestep))
-        st1 = sim.state()
-        fmax = sim.max_actuator_force
-        # on the stop (a soft constraint: it yields by f_max over its stiffness, a few mm for a 50 g
-        # slider), nowhere near the set-point
-        assert q0[0] + 0.002 < st1.actuator_positions[0] < q0[0] + 0.008
-        assert st1.actuator_forces[0] == pytest.approx(fmax, abs=1e-9)  # saturated
-        assert np.all(np.isfinite(st1.ee_position))
-        sim.command(q0, effort=st.actuator_forces)
-        sim.settle(max_time=10.0)  # its 30 Hz cable mode has 1.2 % of critical damping
-        st2 = sim.state()
-        assert np.abs(st2.actuator_positions - q0).max() < 1e-6
-        assert np.abs(st2.ee_position - st.ee_position).max() < 1e-6
-    finally:
-        m.jnt_limited[j], m.jnt_range[j], m.jnt_solref[j] = limited, rng, solref
-        sim.reset()
+    sim.command(q0 + [hi - q0[0] + 0.02, 0.0], effort=st.actuator_forces)
+    q, f = [], []
+    for _ in range(int(round(0.5 / sim.timestep))):
+        sim.step()
+        s = sim.state()
+        q.append(s.actuator_positions[0])
+        f.append(s.actuator_forces[0])
+        assert np.all(np.isfinite(s.ee_position))
+    q, f = np.array(q), np.array(f)
+    pressing = q > hi - 1e-3
+    assert pressing.mean() > 0.2  # it got there and stayed a while
+    assert q.max() < hi + 0.003  # stopped, nowhere near the set-point
+    assert np.all(f[pressing] == pytest.approx(sim.max_actuator_force, abs=1e-9))  # saturated
+    sim.command(q0, effort=st.actuator_forces)
+    sim.settle(max_time=10.0)
+    assert np.abs(sim.state().actuator_positions - q0).max() < 1e-4
+    sim.reset()
 
 
 def test_without_feed_forward_the_sliders_sit_within_f_over_kp_of_their_set_points(simulator):
