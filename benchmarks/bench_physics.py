@@ -4,7 +4,12 @@ real-time factor, and the overhead of ``Simulator.step(n)`` against bare MuJoCo 
 and state (one ``mj_step(m, d, nstep=n)`` call, and a Python loop of ``mj_step``). Each figure is
 the best of several trials, the variants interleaved (the host may be shared).
 
-Targets: >= 50x real time for every mechanism, wrapper overhead <= 1.2x. Exit code 1 if a
+The real-time factor is given twice: by wall-clock time, and by the CPU time the process used
+(``time.process_time``; MuJoCo steps on one thread), which is what the wall-clock figure is on an
+idle host and stays meaningful on a shared one (the load average is printed). The speed target
+is checked on the CPU figure.
+
+Targets: >= 50x real time (CPU) for every mechanism, wrapper overhead <= 1.2x. Exit code 1 if a
 target is missed.
 
     .venv/bin/python benchmarks/bench_physics.py [--steps N] [--trials K] [--timestep H] [MECHANISM ...]
@@ -27,16 +32,16 @@ TARGET_RTF = 50.0
 TARGET_OVERHEAD = 1.2
 
 
-def best(fns, trials: int) -> list[float]:
-    """Best time of each function over ``trials`` rounds, the functions interleaved in every
-    round so that a load spike on a shared host hits them alike."""
+def best(fns, trials: int) -> list[tuple[float, float]]:
+    """Best (wall, CPU) time of each function over ``trials`` rounds, the functions interleaved
+    in every round so that a load spike on a shared host hits them alike."""
     out = [[] for _ in fns]
     for _ in range(trials):
         for k, fn in enumerate(fns):
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             fn()
-            out[k].append(time.perf_counter() - t0)
-    return [min(t) for t in out]
+            out[k].append((time.perf_counter() - t0, time.process_time() - c0))
+    return [(min(w for w, _ in t), min(c for _, c in t)) for t in out]
 
 
 def measure(name: str, steps: int, trials: int, timestep: float | None = None) -> dict:
@@ -60,8 +65,9 @@ def measure(name: str, steps: int, trials: int, timestep: float | None = None) -
         for _ in range(steps):
             mujoco.mj_step(m, bare)
 
-    t_wrap, t_call, t_loop = best([wrapped, one_call, loop], trials)
+    (t_wrap, c_wrap), (t_call, _), (t_loop, _) = best([wrapped, one_call, loop], trials)
     return {"name": name, "timestep": sim.timestep, "steps_per_s": steps / t_wrap, "rtf": steps * sim.timestep / t_wrap,
+            "rtf_cpu": steps * sim.timestep / c_wrap,
             "overhead_call": t_wrap / t_call, "overhead_loop": t_wrap / t_loop, "nefc": int(sim.data.nefc)}
 
 
@@ -73,16 +79,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timestep", type=float, default=None, help="s; default: each mechanism's config")
     args = ap.parse_args(argv)
     names = args.mechanisms or available_mechanisms()
-    print(f"MuJoCo {mujoco.__version__}, {args.steps} steps x best of {args.trials}")
-    print(f"{'mechanism':26s} {'step ms':>8s} {'steps/s':>10s} {'x real time':>12s} {'step(n)/mj_step(n)':>19s} "
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"MuJoCo {mujoco.__version__}, {args.steps} steps x best of {args.trials}, "
+          f"load average {load:.1f} on {os.cpu_count()} CPUs")
+    print(f"{'mechanism':26s} {'step ms':>8s} {'steps/s':>10s} {'x real time':>12s} {'x (CPU)':>8s} {'step(n)/mj_step(n)':>19s} "
           f"{'step(n)/loop':>13s} {'constraints':>12s}")
     ok = True
     for name in names:
         r = measure(name, args.steps, args.trials, args.timestep)
-        print(f"{name:26s} {r['timestep'] * 1e3:8.3g} {r['steps_per_s']:10.0f} {r['rtf']:12.1f} {r['overhead_call']:19.3f} "
-              f"{r['overhead_loop']:13.3f} {r['nefc']:12d}")
-        ok &= r["overhead_call"] <= TARGET_OVERHEAD and r["rtf"] >= TARGET_RTF
-    print(f"targets: every mechanism >= {TARGET_RTF:g}x real time, wrapper overhead <= {TARGET_OVERHEAD:g}x: "
+        print(f"{name:26s} {r['timestep'] * 1e3:8.3g} {r['steps_per_s']:10.0f} {r['rtf']:12.1f} {r['rtf_cpu']:8.1f} "
+              f"{r['overhead_call']:19.3f} {r['overhead_loop']:13.3f} {r['nefc']:12d}")
+        ok &= r["overhead_call"] <= TARGET_OVERHEAD and r["rtf_cpu"] >= TARGET_RTF
+    print(f"targets: every mechanism >= {TARGET_RTF:g}x real time (CPU), wrapper overhead <= {TARGET_OVERHEAD:g}x: "
           f"{'met' if ok else 'MISSED'}")
     return 0 if ok else 1
 
