@@ -11,13 +11,15 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from cableloop_sim import DEFAULT_MECHANISM, CableloopError, Mechanism, load_mechanism
+from cableloop_sim.config import COMMON_SCHEMA
 from msgs_py import topics
 from msgs_py.diagnostics import diagnostic_array, diagnostic_status
 
 #: Contract section 1: flat mechanism overrides accepted as ROS parameters by every node.
 OVERRIDE_NAMES = ("half_side", "half_width", "half_height", "circumradius", "preload", "stiffness",
                   "end_effector_mass", "actuator_mass", "carriage_mass", "min_tension", "max_tension",
-                  "max_actuator_force", "cable_stiffness", "cable_damping", "gravity")
+                  "max_actuator_force", "cable_stiffness", "cable_damping", "gravity",
+                  *COMMON_SCHEMA["sensors"])  # the sensor models (cableloop_sim.sensors) are overrides too
 
 
 def guarded(callback: Callable[..., Any]) -> Callable[..., Any]:

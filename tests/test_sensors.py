@@ -205,3 +205,29 @@ def test_sensor_settings_from_the_command_line_read_1e_5_as_a_number():
     assert over == {"encoder_resolution": 1e-5, "load_cell_noise": 0.2, "sensor_seed": 4}
     mech = load_mechanism("planar_symmetric", **over)
     assert Sensors.from_config(mech.config).models["encoders"].resolution == 1e-5
+
+
+def test_a_standalone_driver_and_a_parameter_file_take_the_sensor_settings(ros_context, tmp_path):
+    """Outside the suite the sensor settings come as ROS parameters (``--ros-args -p
+    load_cell_bias:=0.5``) or from a parameter file's ``/**`` block, like every other
+    mechanism override; neither may drop them silently."""
+    from rclpy.parameter import Parameter
+
+    from cableloop_ros.driver_node import DriverNode
+    from cableloop_ros.suite import params_file_mechanism
+
+    node = DriverNode(context=ros_context(), parameter_overrides=[
+        Parameter("mechanism", value="planar_symmetric"), Parameter("load_cell_bias", value=0.5),
+        Parameter("encoder_resolution", value=1e-5), Parameter("sensor_seed", value=7)])
+    try:
+        assert node.sensors.models["load_cells"].bias == 0.5
+        assert node.sensors.models["encoders"].resolution == 1e-5
+        assert node.sensors.seed == 7
+        st = node.sim.state()
+        r = node.sensors.read(st)
+        np.testing.assert_allclose(r.tensions - st.tensions(node.mech.cable_names), 0.5)
+    finally:
+        node.destroy_node()
+    f = tmp_path / "params.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    mechanism: planar_symmetric\n    mocap_noise: 1.0e-4\n")
+    assert params_file_mechanism(f) == ("planar_symmetric", {"mocap_noise": 1e-4})
