@@ -26,6 +26,9 @@ from .cli_common import (USAGE_EXIT, Parser, UsageError, add_domain_option, add_
                          check_figure_path, check_recording, default_params_file, domain_id,
                          positive_seconds)
 
+#: Exit code of ``cableloop run --fail-on`` when a status reached that level (1: error, 2: usage).
+FAIL_ON_EXIT = 3
+
 
 # ----------------------------------------------------------------------------- run
 def check_run_arguments(args: argparse.Namespace) -> Any:
@@ -40,9 +43,9 @@ def check_run_arguments(args: argparse.Namespace) -> Any:
 def cmd_run(args: argparse.Namespace) -> int:
     from . import goals as goal_sources
     from .feeder import GoalFeeder
-    from .probe import Probe
+    from .probe import RunProbe
     from .suite import Suite, SuiteConfig, install_signal_handlers
-    from .summary import RunData, summarise, write_figure
+    from .summary import RunStats, write_figure
 
     recording = check_run_arguments(args)
     mode = "lockstep" if args.fast else "realtime"
@@ -61,8 +64,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         speed = 0.6 * kin.limits.max_velocity
         source = source or goal_sources.make_source(mech, args.goals, speed)
         feeder = GoalFeeder(source, mech.dof, timer=(mode != "lockstep"), context=suite.context)
-        from .probe import SUMMARY
-        probe = Probe(context=suite.context, watch=SUMMARY)
+        stats = RunStats(mech, suite["monitor"].slack.rule)  # the monitor's slack rule, for the summary too
+        probe = RunProbe(stats, context=suite.context)
         suite.add_node(feeder)
         suite.add_node(probe)
         duration = args.duration if args.duration is not None else (feeder.end_s + 2.0 if feeder.end_s else 10.0)
@@ -76,14 +79,12 @@ def cmd_run(args: argparse.Namespace) -> int:
             suite.drain(0.1)
         else:
             suite.spin(should_stop=lambda: suite.sim_time_ns * 1e-9 >= duration)
-        threshold = float(suite["monitor"].slack.threshold)
-        statuses = {name: probe.status(name)[0] for name in sorted(probe.statuses) if name.startswith("cableloop_monitor")}
-        data = RunData.from_probe(probe, mech)
-        summary = summarise(data, mech, threshold, statuses)
+        probe.close()
+        summary = stats.summary()
         # The figure goes in the bag directory, or where --figure says; --no-bag writes no file.
         figure = args.figure or (None if suite.bag_path is None else str(suite.bag_path / "summary.png"))
         if figure is not None:
-            summary.figure = write_figure(data, mech, threshold, figure, f"{mech.name}: goals {args.goals}")
+            summary.figure = write_figure(stats.run_data(), mech, summary.threshold, figure, f"{mech.name}: goals {args.goals}")
         bag = suite.bag_path
     finally:
         suite.stop()
@@ -91,7 +92,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(summary.text())
     if bag is not None:
         print(f"open it:   cableloop bag info {bag}\nreplay it: cableloop replay {bag}")
-    return _signal_exit(suite)
+    if getattr(suite, "stop_signal", None) is not None:
+        return _signal_exit(suite)  # a stopped run reports the signal, as shells do
+    failed = summary.fails(args.fail_on)
+    if failed:
+        names = ", ".join(f"{h.name} ({h.worst})" for h in failed)
+        print(f"cableloop run: --fail-on {args.fail_on}: {names}", file=sys.stderr)
+        return FAIL_ON_EXIT
+    return 0
 
 
 def _reads_file(goals: str) -> bool:
@@ -118,7 +126,11 @@ def _signal_exit(suite) -> int:
 # ----------------------------------------------------------------------------- goal
 def cmd_goal(args: argparse.Namespace) -> int:
     """Publish one goal to a running suite and print the kinematics node's answer (its
-    ``cableloop_kinematics: goal`` status): exit 0 if followed, 1 if rejected or unanswered."""
+    ``cableloop_kinematics: goal`` status for this goal): exit 0 if followed, 1 if rejected or
+    unanswered. The goal is published only once the kinematics node itself is matched (a
+    recorder subscribing first is not enough), and the answer is the one naming this goal."""
+    import ast
+
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -126,8 +138,11 @@ def cmd_goal(args: argparse.Namespace) -> int:
 
     from msgs_py import topics
     from msgs_py.convert import point_stamped
-    from msgs_py.diagnostics import level_name
+    from msgs_py.diagnostics import level_name, status_values
+
+    from .client import matched_with
     coords = [args.x, args.y] + ([] if args.z is None else [args.z])
+    kin = "cableloop_kinematics"
     ctx = Context()
     domain = domain_id(args)
     rclpy.init(context=ctx, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
@@ -136,21 +151,45 @@ def cmd_goal(args: argparse.Namespace) -> int:
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
         answers: list = []
+        applied: list = []
         sent = {"yes": False}
 
+        def this_goal(values: dict) -> bool:
+            try:
+                goal = ast.literal_eval(values.get("goal", "None"))
+            except (ValueError, SyntaxError):
+                return False
+            return isinstance(goal, list) and len(goal) <= 3 and \
+                all(abs(a - b) <= 1e-12 for a, b in zip(goal + [0.0] * (3 - len(goal)), coords + [0.0] * (3 - len(coords))))
+
         def on_diag(msg) -> None:
-            if sent["yes"]:
-                answers.extend(s for s in msg.status if s.name == "cableloop_kinematics: goal")
-        node.create_subscription(topics.DIAGNOSTICS.msg_class, topics.DIAGNOSTICS.name, on_diag, topics.DIAGNOSTICS.qos)
+            # an answer is fresh: the node republishes all its statuses once a second (the
+            # last goal's answer among them, with its own 'mechanism' status), answers go out
+            # on their own
+            fresh = not any(s.name == f"{kin}: mechanism" for s in msg.status)
+            if sent["yes"] and fresh:
+                for s in msg.status:
+                    if s.name == f"{kin}: goal" and (this_goal(status_values(s)) or level_name(s.level) == "ERROR"):
+                        answers.append(s)
+
+        def on_applied(msg) -> None:
+            if sent["yes"] and this_goal({"goal": repr([msg.point.x, msg.point.y, msg.point.z][: len(coords)])}):
+                applied.append(msg)
+        diag = node.create_subscription(topics.DIAGNOSTICS.msg_class, topics.DIAGNOSTICS.name, on_diag, topics.DIAGNOSTICS.qos)
+        record = node.create_subscription(topics.APPLIED_GOAL.msg_class, topics.APPLIED_GOAL.name, on_applied,
+                                          topics.APPLIED_GOAL.qos)
         pub = node.create_publisher(topics.GOAL.msg_class, topics.GOAL.name, topics.GOAL.qos)
         deadline = time.monotonic() + args.wait
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+
+        def ready() -> bool:
+            return (matched_with(node, pub, topics.GOAL.name, kin) and matched_with(node, diag, topics.DIAGNOSTICS.name, kin)
+                    and matched_with(node, record, topics.APPLIED_GOAL.name, kin))
+        while not ready() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
-        if pub.get_subscription_count() == 0:
-            print(f"cableloop goal: no kinematics node listening on {topics.GOAL.name} in domain {domain}",
-                  file=sys.stderr)
+        if not ready():
+            print(f"cableloop goal: no kinematics node ({kin}) matched on {topics.GOAL.name} in domain {domain} "
+                  f"within {args.wait:g} s", file=sys.stderr)
             return 1
-        executor.spin_once(timeout_sec=0.2)  # let the diagnostics subscription match too
         sent["yes"] = True
         pub.publish(point_stamped(coords, "world", 0))
         deadline = time.monotonic() + args.wait
@@ -158,7 +197,9 @@ def cmd_goal(args: argparse.Namespace) -> int:
             executor.spin_once(timeout_sec=0.05)
         node.destroy_node()
         if not answers:
-            print(f"published goal {coords}; the kinematics node did not answer within {args.wait:g} s", file=sys.stderr)
+            seen = "it was applied (on /cableloop/applied/goal) but no status came" if applied else "it was not applied"
+            print(f"published goal {coords}; the kinematics node did not answer within {args.wait:g} s ({seen})",
+                  file=sys.stderr)
             return 1
         level = level_name(answers[0].level)
         print(f"goal {coords}: {level}: {answers[0].message}")
@@ -190,6 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
     speed.add_argument("--fast", action="store_true", help="lock-step, as fast as possible, reproducible")
     run.add_argument("--figure", help="summary figure path (default: summary.png in the bag directory; "
                                       "with --no-bag, no figure unless given)")
+    run.add_argument("--fail-on", choices=("error", "warn"),
+                     help=f"exit {FAIL_ON_EXIT} if any status reached this level (or worse) during the run")
     run.set_defaults(func=cmd_run)
 
     goal = sub.add_parser("goal", help="publish one goal to a running suite")

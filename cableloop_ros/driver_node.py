@@ -1,38 +1,55 @@
 """``cableloop_driver``: the MuJoCo simulator standing in for the hardware.
 
 Follows ``/cableloop/slider_setpoints`` (position, extrapolated with the velocity between set-points,
-plus the feed-forward force), applies ``/cableloop/disturbance_wrench``, and publishes
-``/cableloop/joint_states``, ``/cableloop/cable_tensions``, ``/cableloop/ee_position``,
-``/cableloop/markers`` and ``/clock`` (it is the suite's time source). Modes (parameter ``mode``):
-``realtime`` (paced to the wall clock), ``fast`` (as fast as the host allows) and ``lockstep``
-(no timer: the suite calls :meth:`advance` after each set-point, for reproducible runs).
+plus the feed-forward force), applies ``/cableloop/disturbance_wrench`` (each applied force is
+recorded on ``/cableloop/applied/disturbance_wrench``), and publishes ``/cableloop/joint_states``,
+``/cableloop/cable_tensions``, ``/cableloop/ee_position``, ``/cableloop/markers`` and ``/clock``
+(it is the suite's time source). Modes (parameter ``mode``): ``realtime`` (paced to the wall
+clock), ``fast`` (as fast as the host allows) and ``lockstep`` (no timer: the suite calls
+:meth:`advance` after each set-point, for reproducible runs).
+
+The physics keeps running whatever the robot does: every topic is computed for any pose (outside
+the footprint too), and if MuJoCo diverges the robot is put back at home (status ``simulation``
+ERROR) with the clock running on. Statuses: ``setpoint``, ``disturbance`` (ERROR for a malformed
+or too large input, cleared by the next valid one), ``simulation``, ``mechanism``.
 """
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
-from rclpy.clock import Clock, ClockType
 
+from cableloop_sim import ConfigError, SolverError
 from cableloop_sim.physics import Simulator
 from msgs_py import topics
-from msgs_py.convert import force_array, joint_state, joint_state_arrays, point_stamped, time_msg, time_ns
+from msgs_py.convert import force_array, joint_state, joint_state_arrays, point_stamped, time_msg, time_ns, wrench_stamped
+from msgs_py.errors import MessageError
 from msgs_py.markers import cable_marker, marker_array, pulley_markers
 
-from .node_base import CableloopNode, guarded
+from .node_base import CableloopNode, check_magnitude, guarded
+from .parameters import Param, ParameterTable, ordered
 
-DEFAULTS = {
-    "mode": "realtime",  # realtime | fast | lockstep
-    "timestep": -1.0,  # s; negative: the mechanism config's timestep
-    "publish_rate": 250.0,  # Hz of simulation time: state topics and /clock
-    "marker_rate": 30.0,  # Hz of simulation time
-    "frame_id": "world",
-    "real_time_factor": 1.0,  # realtime mode: simulated seconds per wall-clock second
-    "fast_publish_rate": 20.0,  # Hz of wall-clock time: how often fast mode publishes
-}
-MODES = ("realtime", "fast", "lockstep")
+PARAMETERS = ParameterTable("cableloop_driver", [
+    Param("mode", "realtime", "realtime (paced to the wall clock), fast (free-running) or lockstep (the suite "
+          "steps it)", choices=("realtime", "fast", "lockstep"), read_only=True),
+    Param("publish_rate", 250.0, "rate of the state topics and /clock, in simulation time", "Hz", 0.0, 1e5, low_open=True),
+    Param("marker_rate", 30.0, "rate of /cableloop/markers, in simulation time", "Hz", 0.0, 1e5, low_open=True),
+    Param("frame_id", "world", "frame of the published positions and markers"),
+    Param("real_time_factor", 1.0, "realtime mode: simulated seconds per wall-clock second", "", 0.0, 1000.0, low_open=True),
+    Param("fast_publish_rate", 20.0, "fast mode: how often the state is published, in wall-clock time", "Hz",
+          0.0, 1e4, low_open=True),
+    Param("max_disturbance", 1e4, "largest disturbance force accepted; a larger one is refused as an input error "
+          "(it would only make the simulation diverge)", "N", 0.0, float("inf"), low_open=True),
+], relations=(ordered("marker_rate", "publish_rate", "Hz"),))
+#: Largest set-point value accepted (m, m/s, N): a larger one is malformed, not a command (and
+#: could only overflow the servo law).
+SETPOINT_LIMIT = 1e6
+#: Longest a set-point is extrapolated with its velocity (s): a stale or oddly stamped one is
+#: held, not run away with.
+EXTRAPOLATE_AT_MOST = 0.1
 CATCH_UP_CHUNKS = 3  # publish periods a real-time tick steps at once when it is late
+RECOVERED_AFTER = 1.0  # s of simulation without divergence before ``simulation`` is OK again
 
 
 def catch_up(behind: int) -> int:
@@ -46,58 +63,95 @@ def catch_up(behind: int) -> int:
 
 
 class DriverNode(CableloopNode):
+    PARAMETERS = PARAMETERS
+
     def __init__(self, **kwargs: Any):
         super().__init__("cableloop_driver", **kwargs)
-        p = self.params = self.declare(DEFAULTS)
-        if p["mode"] not in MODES:
-            raise ValueError(f"cableloop_driver: mode must be one of {MODES}, got {p['mode']!r}")
-        m = self.mech
-        self.sim = Simulator(m, timestep=None if p["timestep"] <= 0 else p["timestep"])
+        p, m = self.params, self.mech
+        self.sim = Simulator(m, timestep=float(m.config["timestep"]))
         self.sim.reset(m.home)
         self.dt = self.sim.timestep
-        self.steps_per_publish = max(1, int(round(1.0 / (p["publish_rate"] * self.dt))))
-        self.marker_every = max(1, int(round(p["publish_rate"] / p["marker_rate"])))
-        self.frame = p["frame_id"]
+        self.check_parameters(p)
+        self._rates(p)
         self._setpoint: tuple[float, np.ndarray, np.ndarray | None, np.ndarray | None] | None = None
-        self.setpoints_received = 0
+        self.setpoints_received = 0  # valid ones
+        self.setpoint_messages = 0  # all
         self.inputs_received = 0  # disturbances (lock-step suites wait for them)
         self.last_setpoint_stamp = -1
         self.publishes = 0
-        self._t0_sim = self.sim.state().time
+        self._diverged_at: float | None = None
+        self._t0_sim = self.sim.time
         self._stamp_ns = int(round(self._t0_sim * 1e9))
         T = topics
-        pub = lambda t: self.create_publisher(t.msg_class, t.name, t.qos)  # noqa: E731
-        self._pub_js, self._pub_ten, self._pub_ee = pub(T.JOINT_STATES), pub(T.CABLE_TENSIONS), pub(T.EE_POSITION)
-        self._pub_mk, self._pub_clock = pub(T.MARKERS), pub(T.CLOCK)
-        self.create_subscription(T.SLIDER_SETPOINTS.msg_class, T.SLIDER_SETPOINTS.name, self._on_setpoint, T.SLIDER_SETPOINTS.qos)
-        self.create_subscription(T.DISTURBANCE_WRENCH.msg_class, T.DISTURBANCE_WRENCH.name, self._on_disturbance, T.DISTURBANCE_WRENCH.qos)
+        self._pub_js, self._pub_ten, self._pub_ee = self.publisher(T.JOINT_STATES), self.publisher(T.CABLE_TENSIONS), \
+            self.publisher(T.EE_POSITION)
+        self._pub_mk, self._pub_clock = self.publisher(T.MARKERS), self.publisher(T.CLOCK)
+        self._pub_applied = self.publisher(T.APPLIED_DISTURBANCE)
+        self.subscribe(T.SLIDER_SETPOINTS, self._on_setpoint)
+        self.subscribe(T.DISTURBANCE_WRENCH, self._on_disturbance)
         self.joint_names = m.actuator_names + m.spring_names + ["ee_x", "ee_y", "ee_z"][: m.dof]
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._wall0: float | None = None
-        if p["mode"] == "realtime":
-            self.create_timer(self.steps_per_publish * self.dt / p["real_time_factor"], self._realtime_tick, clock=self._steady)
-        elif p["mode"] == "fast":
-            self.create_timer(0.0, self._fast_tick, clock=self._steady)
+        self._timer = None
+        self._start_timer()
+        self.report_mechanism()
+        self.report("simulation", "OK", f"{m.name} at home, time step {self.dt:g} s")
         self.publish_state()
 
+    # -- parameters -----------------------------------------------------------------
+    def check_parameters(self, proposed: Mapping[str, Any]) -> None:
+        if proposed["publish_rate"] * self.dt > 1.0 + 1e-9:
+            raise ConfigError(f"cableloop_driver: parameter 'publish_rate' ({proposed['publish_rate']:g} Hz) exceeds "
+                              f"the simulation rate 1/timestep = {1.0 / self.dt:g} Hz")
+
+    def _rates(self, p: Mapping[str, Any]) -> None:
+        self.steps_per_publish = max(1, int(round(1.0 / (p["publish_rate"] * self.dt))))
+        self.marker_every = max(1, int(round(p["publish_rate"] / p["marker_rate"])))
+        self.frame = p["frame_id"]
+
+    def _start_timer(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        mode = self.params["mode"]
+        if mode == "realtime":
+            self._timer = self.create_timer(self.steps_per_publish * self.dt / self.params["real_time_factor"],
+                                            self._realtime_tick, clock=self._steady)
+        elif mode == "fast":
+            self._timer = self.create_timer(0.0, self._fast_tick, clock=self._steady)
+
+    def apply_parameters(self, changed: Mapping[str, Any]) -> None:
+        self._rates(self.params)
+        if {"publish_rate", "real_time_factor"} & set(changed):
+            self._wall0 = None  # re-anchor the pacing at the present simulation time
+            self._start_timer()
+
     # -- inputs ---------------------------------------------------------------------
-    @guarded
+    @guarded("setpoint", "slider set-point rejected: {error}")
     def _on_setpoint(self, msg) -> None:
+        self.setpoint_messages += 1
         arrays = joint_state_arrays(msg, self.mech.actuator_names)
         if arrays.position is None:
-            self.report("setpoint", "ERROR", "slider set-point without positions ignored")
-            return
+            raise MessageError("position: a slider set-point needs positions")
+        for field in arrays._fields:  # every joint of the message, as for finiteness
+            values = np.asarray(getattr(msg, field), dtype=float)
+            if values.size and np.abs(values).max() > SETPOINT_LIMIT:
+                k = int(np.argmax(np.abs(values)))
+                raise MessageError(f"{field}[{k}] = {values[k]:g} is beyond +-{SETPOINT_LIMIT:g} (not a set-point of this robot)")
         stamp = time_ns(msg.header.stamp)
         self._setpoint = (stamp * 1e-9, arrays.position, arrays.velocity, arrays.effort)
         self.setpoints_received += 1
         self.last_setpoint_stamp = stamp
 
-    @guarded
+    @guarded("disturbance", "disturbance rejected: {error}; keeping the present force")
     def _on_disturbance(self, msg) -> None:
         self.inputs_received += 1
+        if msg.header.frame_id not in (self.frame, ""):
+            raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: {(self.frame, '')}")
         f = force_array(msg, self.mech.dof)
+        check_magnitude("wrench.force", f, self.params["max_disturbance"], "N")  # max_disturbance
         self.sim.apply_force(f)
-        self.report("disturbance", "OK", f"applying {f.tolist()} N to the end-effector")
+        self._pub_applied.publish(wrench_stamped(f, self.frame, int(round(self.sim.time * 1e9))))
+        self.report("disturbance", "OK", f"applying {f.tolist()} N to the end-effector", always=True)
 
     # -- stepping -------------------------------------------------------------------
     def _command(self) -> None:
@@ -105,30 +159,44 @@ class DriverNode(CableloopNode):
             return
         t_sp, q, v, f = self._setpoint
         t = self.sim.time
-        ahead = q if v is None else q + v * max(0.0, t - t_sp)  # extrapolate between set-points
+        ahead = q if v is None else q + v * min(max(0.0, t - t_sp), EXTRAPOLATE_AT_MOST)  # between set-points
         self.sim.command(ahead, velocity=v, effort=f)
+
+    def _step(self, n: int) -> None:
+        """``n`` physics steps. If MuJoCo diverges (it resets its state), the robot is put back
+        at home without the disturbance, at the time the step would have reached: the clock
+        never jumps back and the suite keeps running."""
+        t_end = self.sim.time + n * self.dt
+        try:
+            self.sim.step(n)
+        except SolverError as exc:
+            self.sim.apply_force(np.zeros(self.mech.dof))
+            self.sim.reset(self.mech.home)
+            self.sim.data.time = t_end
+            self.sim.forward()
+            self._diverged_at = t_end
+            self.report("simulation", "ERROR", f"{exc}: the robot was put back at home and the disturbance removed")
+
+    def _run(self, chunks: int) -> None:
+        for _ in range(chunks):
+            self._command()
+            self._step(self.steps_per_publish)
+            self.publish_state()
 
     def advance(self, seconds: float) -> None:
         """Step the simulation by ``seconds`` (whole publish periods), publishing as it goes."""
-        chunks = max(1, int(round(seconds / (self.steps_per_publish * self.dt))))
-        for _ in range(chunks):
-            self._command()
-            self.sim.step(self.steps_per_publish)
-            self.publish_state()
+        self._run(max(1, int(round(seconds / (self.steps_per_publish * self.dt)))))
 
-    @guarded
+    @guarded("simulation")
     def _realtime_tick(self) -> None:
         now = self._steady.now().nanoseconds * 1e-9
+        rtf = self.params["real_time_factor"]
         if self._wall0 is None:
-            self._wall0 = now - (self.sim.state().time - self._t0_sim) / self.params["real_time_factor"]
-        due = (now - self._wall0) * self.params["real_time_factor"] - (self.sim.state().time - self._t0_sim)
-        chunks = int(due / (self.steps_per_publish * self.dt) + 1e-9)
-        for _ in range(catch_up(chunks)):
-            self._command()
-            self.sim.step(self.steps_per_publish)
-            self.publish_state()
+            self._wall0 = now - (self.sim.time - self._t0_sim) / rtf
+        due = (now - self._wall0) * rtf - (self.sim.time - self._t0_sim)
+        self._run(catch_up(int(due / (self.steps_per_publish * self.dt) + 1e-9)))
 
-    @guarded
+    @guarded("simulation")
     def _fast_tick(self) -> None:
         """Free-running physics: step for one publish period of *wall* time, then publish once,
         so the simulation runs as fast as the host allows and topics come at their wall rates."""
@@ -136,10 +204,14 @@ class DriverNode(CableloopNode):
         chunk = max(self.steps_per_publish, int(round(0.05 / self.dt)))  # 50 ms of physics per call
         while time.perf_counter() < end:
             self._command()
-            self.sim.step(chunk)
+            self._step(chunk)
         self.publish_state()
 
     # -- output ---------------------------------------------------------------------
+    def stamp_ns(self) -> int:
+        """The driver's statuses are stamped with simulation time too (it is the clock)."""
+        return getattr(self, "_stamp_ns", 0)
+
     def sim_time_ns(self) -> int:
         """Simulation time of the latest published state. Safe from any thread: MjData is only
         touched by the executor thread that steps it."""
@@ -161,10 +233,15 @@ class DriverNode(CableloopNode):
         if self.publishes % self.marker_every == 0:
             self._publish_markers(st, stamp, tensions)
         self.publishes += 1
+        if self._diverged_at is not None and st.time - self._diverged_at >= RECOVERED_AFTER:
+            self._diverged_at = None
+            self.report("simulation", "OK", f"running again since the reset at home ({RECOVERED_AFTER:g} s without divergence)")
+        self.flush_statuses()
 
     def _publish_markers(self, st, stamp: int, tensions: list[float]) -> None:
         """Pulleys as spheres, each cable span P -> first pulley coloured from red (slack) to
-        green (at the preload-level tension, twice the slack threshold at least)."""
+        green (at the preload-level tension, twice the slack threshold at least). Drawn wherever
+        the end-effector is, outside the footprint too."""
         m = self.mech
         starts, ends, cable = m.span_points(st.ee_position)
         span_tension = np.asarray(tensions)[cable]
@@ -176,7 +253,7 @@ class DriverNode(CableloopNode):
 
 
 def main(args: list[str] | None = None) -> None:
-    from .suite import run_single_node
+    from .spin import run_single_node
     run_single_node(DriverNode, args)
 
 

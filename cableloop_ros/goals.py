@@ -148,31 +148,47 @@ def _xy(mech: Mechanism, x: float, y: float) -> np.ndarray:
 
 
 class BagInputSource:
-    """The user inputs of a recorded run (goals, twists, payload, disturbance), replayed at the
-    simulation times they were sent (their header stamps), so that a run driven from its bag
-    reproduces the recorded one. Inputs stamped 0 are placed by the recorded ``/clock``."""
+    """The inputs of a recorded run, replayed at the simulation times they took effect, so that a
+    run driven from its bag reproduces the recorded one.
+
+    A bag with the record of applied inputs (``/cableloop/applied/...``, written by the nodes)
+    is replayed from it: every input the suite acted on is there, stamped with the cycle (or
+    simulation time) it was applied at, whoever sent it and however it was stamped. An older bag
+    without the record is replayed from the input topics themselves, at their header stamps; a
+    stamp that is not a simulation time of the run (0, or a sender's wall clock) is replaced by
+    the recorded ``/clock`` at the moment the input was received."""
 
     TOPICS = ("/cableloop/goal", "/cableloop/goal_twist", "/cableloop/payload_wrench",
               "/cableloop/disturbance_wrench")
 
     def __init__(self, bag: str | Path, topics: tuple[str, ...] | None = None):
+        from msgs_py import topics as T
         from msgs_py.convert import time_ns
 
         from .bag.reader import iter_decoded
         wanted = tuple(topics or self.TOPICS)
-        clock_log, clock_sim, items = [], [], []
-        for m in iter_decoded(bag, topics=[*wanted, "/clock"]):
+        records = {T.APPLIED[name].name: name for name in wanted if name in T.APPLIED}
+        clock_log, clock_sim, raw, applied = [], [], [], []
+        for m in iter_decoded(bag, topics=[*wanted, *records, "/clock"]):
             if m.topic == "/clock":
                 clock_log.append(m.log_time_ns)
                 clock_sim.append(time_ns(m.message.clock))
+            elif m.topic in records:
+                # ordered by send time: the order the node applied them in, across the topics
+                applied.append((time_ns(m.message.header.stamp), m.publish_time_ns, records[m.topic], m.message))
             else:
-                items.append((time_ns(m.message.header.stamp), m.log_time_ns, m.topic, m.message))
-        out = []
-        for stamp, log, topic, msg in items:
-            if stamp == 0 and clock_log:  # unstamped: the simulation time when it was recorded
-                k = int(np.searchsorted(np.asarray(clock_log), log, side="right")) - 1
-                stamp = clock_sim[max(k, 0)]
-            out.append((stamp, log, topic, msg))
+                raw.append((time_ns(m.message.header.stamp), m.log_time_ns, m.topic, m.message))
+        self.from_record = bool(applied)
+        if self.from_record:
+            out = applied
+        else:
+            out = []
+            lo, hi = (min(clock_sim), max(clock_sim)) if clock_sim else (None, None)
+            for stamp, log, topic, msg in raw:
+                if clock_log and (stamp == 0 or not lo - 1_000_000_000 <= stamp <= hi + 1_000_000_000):
+                    k = int(np.searchsorted(np.asarray(clock_log), log, side="right")) - 1
+                    stamp = clock_sim[max(k, 0)]  # unstamped or wall-clock stamped: when it was received
+                out.append((stamp, log, topic, msg))
         out.sort(key=lambda r: (r[0], r[1]))
         self.items = [(s * 1e-9, topic, msg) for s, _, topic, msg in out]
         self.next = 0

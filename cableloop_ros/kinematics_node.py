@@ -4,132 +4,157 @@ Subscribes ``/cableloop/goal``, ``/cableloop/goal_twist``, ``/cableloop/payload_
 (``rate``, default 250 Hz, on the node clock, i.e. simulation time with ``use_sim_time``) publishes
 ``/cableloop/target``, ``/cableloop/slider_setpoints``, ``/cableloop/tension_estimates`` and
 ``/cableloop/spring_estimates``. Inputs are applied at the start of the next cycle, so a run is
-reproducible from its inputs. Statuses ``cableloop_kinematics: goal`` (OK following, WARN
-rejected/clamped outside the workspace, ERROR malformed) and ``...: teleop``.
+reproducible from its inputs; each applied input is published on ``/cableloop/applied/...``
+stamped with its cycle (the record ``cableloop run --goals BAG`` re-drives from). Statuses
+``cableloop_kinematics: goal`` (OK following, WARN rejected/clamped outside the workspace, ERROR
+malformed), ``...: teleop``, ``...: payload`` (ERROR malformed, cleared by the next valid one),
+``...: mechanism``.
 """
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Mapping
 
+from cableloop_sim.cycles import CycleClock
 from cableloop_sim.reference import ReferenceGenerator
 from cableloop_sim.trajectory import Limits
 from msgs_py import topics
-from msgs_py.convert import force_array, joint_state, point_array, point_stamped, twist_linear
+from msgs_py.convert import (force_array, joint_state, point_array, point_stamped, time_ns, twist_linear, twist_stamped,
+                             wrench_stamped)
 from msgs_py.errors import MessageError
 
-from .node_base import CableloopNode, guarded
+from .node_base import INPUT_LIMIT, CableloopNode, check_magnitude, guarded
+from .parameters import Param, ParameterTable
 
-DEFAULTS = {
-    "rate": 250.0,  # Hz
-    "max_velocity": 0.2,  # m/s
-    "max_acceleration": 1.0,  # m/s^2
-    "out_of_workspace": "reject",  # or "clamp"
-    "teleop_timeout": 0.1,  # s
-    "frame_id": "world",
-    "cycle_source": "state",  # state: a cycle each time the driver's joint states cross a period
-    # boundary of their stamps; timer: a timer on the node clock; external: the suite calls cycle()
-}
-CYCLE_SOURCES = ("state", "timer", "external")
+PARAMETERS = ParameterTable("cableloop_kinematics", [
+    Param("rate", 250.0, "cycles per second of simulation time", "Hz", 0.0, 1e4, low_open=True),
+    Param("max_velocity", 0.2, "largest speed of the reference (goals and teleop)", "m/s", 0.0, 100.0, low_open=True),
+    Param("max_acceleration", 1.0, "largest acceleration of the reference", "m/s^2", 0.0, 1e4, low_open=True),
+    Param("out_of_workspace", "reject", "a goal outside the workspace is rejected, or clamped to its boundary",
+          choices=("reject", "clamp")),
+    Param("teleop_timeout", 0.1, "teleop stops this long after the last /cableloop/goal_twist", "s", 0.0, 60.0,
+          low_open=True),
+    Param("max_payload", 1e4, "largest expected payload accepted on /cableloop/payload_wrench", "N", 0.0,
+          float("inf"), low_open=True),
+    Param("frame_id", "world", "frame of goals accepted (besides an empty one) and of the published points"),
+    Param("cycle_source", "state", "state: a cycle each time the driver's joint states cross a period boundary of "
+          "their stamps; timer: a timer on the node clock; external: the suite calls cycle()",
+          choices=("state", "timer", "external"), read_only=True),
+])
 
 
 class KinematicsNode(CableloopNode):
+    PARAMETERS = PARAMETERS
+
     def __init__(self, **kwargs: Any):
         super().__init__("cableloop_kinematics", **kwargs)
-        self.params = self.declare(DEFAULTS)
-        m = self.mech
-        # the tension floor is the mechanism's min_tension (itself a ROS parameter override)
-        self.limits = Limits(self.params["max_velocity"], self.params["max_acceleration"], m.config["min_tension"])
-        self.generator = ReferenceGenerator(m, self.limits, self.params["out_of_workspace"],
-                                            self.params["teleop_timeout"])
-        self.period = 1.0 / self.params["rate"]
-        self.frame = self.params["frame_id"]
+        p, m = self.params, self.mech
+        # the tension floor is the mechanism's min_tension (itself a read-only parameter)
+        self.limits = Limits(p["max_velocity"], p["max_acceleration"], m.config["min_tension"])
+        self.generator = ReferenceGenerator(m, self.limits, p["out_of_workspace"], p["teleop_timeout"])
+        self.period = 1.0 / p["rate"]
+        self.clock = CycleClock(int(round(self.period * 1e9)))
+        self.frame = p["frame_id"]
         self._pending: list[tuple[str, Any]] = []
         self._goal_in: float | None = None
         self.inputs_received = 0
         self.cycles = 0
-        self._last_t: float | None = None
-        self._last_stamp: int | None = None
         self.last_goal_cycle_ns: int | None = None
         # perf_counter() when the last goal reached its callback and when its set-point was out
         self.last_goal_timing: tuple[float, float] | None = None
         T = topics
-        self._pub_target = self.create_publisher(T.TARGET.msg_class, T.TARGET.name, T.TARGET.qos)
-        self._pub_set = self.create_publisher(T.SLIDER_SETPOINTS.msg_class, T.SLIDER_SETPOINTS.name, T.SLIDER_SETPOINTS.qos)
-        self._pub_ten = self.create_publisher(T.TENSION_ESTIMATES.msg_class, T.TENSION_ESTIMATES.name, T.TENSION_ESTIMATES.qos)
-        self._pub_spr = self.create_publisher(T.SPRING_ESTIMATES.msg_class, T.SPRING_ESTIMATES.name, T.SPRING_ESTIMATES.qos)
-        for t, cb in ((T.GOAL, self._on_goal), (T.GOAL_TWIST, self._on_twist), (T.PAYLOAD_WRENCH, self._on_payload)):
-            self.create_subscription(t.msg_class, t.name, cb, t.qos)
-        source = self.params["cycle_source"]
-        if source not in CYCLE_SOURCES:
-            raise ValueError(f"cableloop_kinematics: cycle_source must be one of {CYCLE_SOURCES}, got {source!r}")
-        self._period_ns = int(round(self.period * 1e9))
-        self._next_ns: int | None = None
-        if source == "timer":
-            self.create_timer(self.period, self.cycle)
-        elif source == "state":
+        self._pub_target, self._pub_set = self.publisher(T.TARGET), self.publisher(T.SLIDER_SETPOINTS)
+        self._pub_ten, self._pub_spr = self.publisher(T.TENSION_ESTIMATES), self.publisher(T.SPRING_ESTIMATES)
+        self._pub_applied = {kind: self.publisher(t) for kind, t in
+                             (("goal", T.APPLIED_GOAL), ("twist", T.APPLIED_TWIST), ("payload", T.APPLIED_PAYLOAD))}
+        self.subscribe(T.GOAL, self._on_goal)
+        self.subscribe(T.GOAL_TWIST, self._on_twist)
+        self.subscribe(T.PAYLOAD_WRENCH, self._on_payload)
+        self._timer = None
+        if p["cycle_source"] == "timer":
+            self._timer = self.create_timer(self.period, self.cycle)
+        elif p["cycle_source"] == "state":
             # Timers on simulation time fire irregularly when /clock jumps (and /clock is best
             # effort); the driver's reliable state stream keeps the cycles on its time grid.
-            self.create_subscription(T.JOINT_STATES.msg_class, T.JOINT_STATES.name, self._on_state, T.JOINT_STATES.qos)
+            self.subscribe(T.JOINT_STATES, self._on_state)
         self.last_setpoint = None
+        self.report_mechanism()
+
+    # -- parameters -----------------------------------------------------------------
+    def apply_parameters(self, changed: Mapping[str, Any]) -> None:
+        p = self.params
+        if {"max_velocity", "max_acceleration"} & set(changed):
+            new = Limits(p["max_velocity"], p["max_acceleration"], self.limits.f_min)
+            self.limits.max_velocity, self.limits.max_acceleration = new.max_velocity, new.max_acceleration
+        if "out_of_workspace" in changed:
+            self.generator.out_of_workspace = p["out_of_workspace"]
+        if "teleop_timeout" in changed:
+            self.generator.teleop.timeout = p["teleop_timeout"]
+        if "frame_id" in changed:
+            self.frame = p["frame_id"]
+        if "rate" in changed:
+            self.period = 1.0 / p["rate"]
+            self.clock.set_period(int(round(self.period * 1e9)))
+            if self._timer is not None:
+                self.destroy_timer(self._timer)
+                self._timer = self.create_timer(self.period, self.cycle)
 
     # -- inputs: validated on arrival, applied at the next cycle ---------------------
-    @guarded
+    @guarded("goal", "goal rejected: {error}; keeping the last valid goal", clears=False)
     def _on_goal(self, msg) -> None:
         arrived = time.perf_counter()
         self.inputs_received += 1
-        try:
-            goal = point_array(msg, self.mech.dof, frame_ids=(self.frame, ""))
-        except MessageError as exc:
-            self.report("goal", "ERROR", f"goal rejected: {exc}; keeping the last valid goal")
-            return
+        goal = point_array(msg, self.mech.dof, frame_ids=(self.frame, ""))
+        check_magnitude("point", goal, INPUT_LIMIT, "m")
         self._pending.append(("goal", goal))
         if self._goal_in is None:  # several goals in one cycle: timed from the first
             self._goal_in = arrived
         if self.params["cycle_source"] != "external":
-            # answer at once (an extra cycle off the grid) rather than at the next grid cycle:
-            # goal-to-set-point latency is then the planning time, not up to a whole period
+            # answer at once (an extra cycle, at the present stamp) rather than at the next grid
+            # cycle: goal-to-set-point latency is then the planning time, not up to a period
             self.cycle()
-            self.last_goal_cycle_ns = self._last_stamp
+            self.last_goal_cycle_ns = self.clock.last_ns
 
-    @guarded
+    @guarded("teleop", "twist rejected: {error}")
     def _on_twist(self, msg) -> None:
         self.inputs_received += 1
-        try:
-            if msg.header.frame_id not in (self.frame, ""):
-                raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: {(self.frame, '')}")
-            v = twist_linear(msg, self.mech.dof)
-        except MessageError as exc:
-            self.report("teleop", "ERROR", f"twist rejected: {exc}")
-            return
+        self._check_frame(msg)
+        v = twist_linear(msg, self.mech.dof)
+        check_magnitude("twist.linear", v, INPUT_LIMIT, "m/s")
         self._pending.append(("twist", v))
 
-    @guarded
+    @guarded("payload", "payload rejected: {error}; keeping the present payload")
     def _on_payload(self, msg) -> None:
         self.inputs_received += 1
-        try:
-            f = force_array(msg, self.mech.dof)
-        except MessageError as exc:
-            self.report("payload", "ERROR", f"payload rejected: {exc}")
-            return
+        self._check_frame(msg)
+        f = force_array(msg, self.mech.dof)
+        check_magnitude("wrench.force", f, self.params["max_payload"], "N")  # max_payload
         self._pending.append(("payload", f))
+
+    def _check_frame(self, msg) -> None:
+        if msg.header.frame_id not in (self.frame, ""):
+            raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: {(self.frame, '')}")
 
     def _here(self) -> str:
         return "(" + ", ".join(f"{x:.4g}" for x in self.generator.p) + ")"
 
-    def _apply_inputs(self, t: float) -> list[tuple]:
-        """Apply queued inputs; returns the statuses to report (after the set-points are out)."""
+    def _apply_inputs(self, t: float, stamp: int) -> list[tuple]:
+        """Apply queued inputs, each recorded on its ``/cableloop/applied/...`` topic with the
+        cycle stamp; returns the statuses to report (after the set-points are out)."""
         pending, self._pending = self._pending, []
         reports: list[tuple] = []
         for kind, value in pending:
             if kind == "payload":
                 self.generator.set_payload(value)
+                self._pub_applied[kind].publish(wrench_stamped(value, self.frame, stamp))
                 reports.append(("payload", "OK", f"expected payload {value.tolist()} N"))
             elif kind == "twist":
                 self.generator.set_twist(value, t)
+                self._pub_applied[kind].publish(twist_stamped(value, self.frame, stamp))
             else:
                 res = self.generator.set_goal(value, t)
-                values = {"goal": value.tolist(), "target": res.goal.tolist()}
+                self._pub_applied[kind].publish(point_stamped(value, self.frame, stamp))
+                values = {"goal": value.tolist(), "target": res.goal.tolist(), "cycle_ns": stamp}
                 if res.rejection is not None and res.rejection.slack_cables:
                     values["slack_cables"] = " ".join(res.rejection.slack_cables)
                 if res.rejection is not None and res.rejection.where is not None:
@@ -139,31 +164,25 @@ class KinematicsNode(CableloopNode):
         return reports
 
     def _on_state(self, msg) -> None:
-        now = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if self._next_ns is None:
-            self._next_ns = now - now % self._period_ns
-        if now >= self._next_ns:
-            due = now - (now - self._next_ns) % self._period_ns  # the latest boundary reached
-            self._next_ns = due + self._period_ns
+        due = self.clock.due(time_ns(msg.header.stamp))
+        if due is not None:
             self.cycle(now_ns=due)
 
     # -- cycle ----------------------------------------------------------------------
-    @guarded
+    @guarded("cycle")
     def cycle(self, now_ns: int | None = None) -> None:
         """Apply pending inputs, advance the reference, publish target, set-points and estimates."""
-        stamp = self.stamp_ns() if now_ns is None else int(now_ns)
-        if self._last_stamp is not None and stamp < self._last_stamp:
-            stamp = self._last_stamp  # never publish back in time (an off-grid cycle ran ahead)
-        self._last_stamp = stamp
+        stamp = self.clock.stamp(self.stamp_ns() if now_ns is None else now_ns)
         t = stamp * 1e-9
-        dt = self.period if self._last_t is None or t <= self._last_t else t - self._last_t
-        self._last_t = t
         goal_in, self._goal_in = self._goal_in, None  # cleared even if this cycle fails
-        reports = self._apply_inputs(t)
+        reports = self._apply_inputs(t, stamp)
         was_stopped = self.generator.teleop.stopped_at_boundary
-        sp = self.generator.update(t, dt)
-        if self.generator.teleop.stopped_at_boundary and not was_stopped:
+        sp = self.generator.update(t, self.period)
+        stopped = self.generator.teleop.stopped_at_boundary
+        if stopped and not was_stopped:
             reports.append(("teleop", "WARN", f"teleop braked at the workspace boundary near {self._here()}"))
+        elif was_stopped and not stopped and self.status_level("teleop") == "WARN":
+            reports.append(("teleop", "OK", f"teleop free of the workspace boundary at {self._here()}"))
         m = self.mech
         self._pub_set.publish(joint_state(m.actuator_names, sp.actuator_positions, sp.actuator_velocities,
                                           sp.actuator_forces, stamp))  # first: the driver waits for it
@@ -174,14 +193,15 @@ class KinematicsNode(CableloopNode):
         if m.spring_names:
             self._pub_spr.publish(joint_state(m.spring_names, sp.spring_deformations, None, sp.spring_forces, stamp))
         for report in reports:
-            self.report(*report)
+            self.report(*report, always=report[0] == "goal")
+        self.flush_statuses()
         self.last_setpoint = sp
         self.cycles += 1
 
 
 def main(args: list[str] | None = None) -> None:
     """Run the node alone (``python -m cableloop_ros.kinematics_node --ros-args ...``)."""
-    from .suite import run_single_node
+    from .spin import run_single_node
     run_single_node(KinematicsNode, args)
 
 

@@ -10,15 +10,14 @@ import numpy as np
 from rclpy.node import Node
 
 from msgs_py import topics
-from msgs_py.convert import point_stamped, twist_stamped, wrench_stamped
+from msgs_py.convert import point_stamped, time_ns, twist_stamped, wrench_stamped
 from msgs_py.diagnostics import level_name
 
-#: What the run summary needs (a lighter probe for real-time runs).
-SUMMARY = (topics.TARGET, topics.EE_POSITION, topics.CABLE_TENSIONS, topics.DIAGNOSTICS)
 WATCHED = (topics.TARGET, topics.SLIDER_SETPOINTS, topics.TENSION_ESTIMATES, topics.SPRING_ESTIMATES,
            topics.JOINT_STATES, topics.CABLE_TENSIONS, topics.EE_POSITION, topics.MARKERS,
            topics.DIAGNOSTICS, topics.CLOCK, topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH,
-           topics.DISTURBANCE_WRENCH)
+           topics.DISTURBANCE_WRENCH, topics.APPLIED_GOAL, topics.APPLIED_TWIST, topics.APPLIED_PAYLOAD,
+           topics.APPLIED_DISTURBANCE)
 
 
 class Probe(Node):
@@ -84,3 +83,58 @@ class Probe(Node):
 
     def publish_disturbance(self, f: Iterable[float], stamp_ns: int = 0) -> None:
         self._pubs[topics.DISTURBANCE_WRENCH.name].publish(wrench_stamped(np.asarray(f, float), "world", stamp_ns))
+
+
+class RunProbe(Node):
+    """Feeds a :class:`~cableloop_ros.summary.RunStats` with the run's target, measured position,
+    tensions and statuses as they arrive (nothing is kept beyond what the summary needs)."""
+
+    def __init__(self, stats: Any, name: str = "cableloop_run_probe", **kwargs: Any):
+        super().__init__(name, **kwargs)
+        self.stats = stats
+        self.dof = stats.mech.dof
+        self._cables = list(stats.mech.cable_names)
+        self._order: tuple[tuple[str, ...], list[int]] | None = None
+        self.last_statuses: dict[str, tuple[str, str]] = {}
+        self.closed = False
+        T = topics
+        for t, cb in ((T.TARGET, self._on_target), (T.EE_POSITION, self._on_measured),
+                      (T.CABLE_TENSIONS, self._on_tensions), (T.DIAGNOSTICS, self._on_diagnostics)):
+            self.create_subscription(t.msg_class, t.name, cb, t.qos)
+
+    def close(self) -> None:
+        """Stop feeding the stats (the run is over: what comes after, e.g. while the suite shuts
+        down, is not part of it)."""
+        self.closed = True
+
+    def _point(self, msg: Any) -> np.ndarray:
+        return np.array([msg.point.x, msg.point.y, msg.point.z][: self.dof])
+
+    def _on_target(self, msg: Any) -> None:
+        if self.closed:
+            return
+        self.stats.on_target(time_ns(msg.header.stamp) * 1e-9, self._point(msg))
+
+    def _on_measured(self, msg: Any) -> None:
+        if self.closed:
+            return
+        self.stats.on_measured(time_ns(msg.header.stamp) * 1e-9, self._point(msg))
+
+    def _on_tensions(self, msg: Any) -> None:
+        if self.closed:
+            return
+        names = tuple(msg.name)
+        if self._order is None or self._order[0] != names:
+            if not set(self._cables) <= set(names):
+                return
+            self._order = (names, [names.index(n) for n in self._cables])
+        self.stats.on_tensions(time_ns(msg.header.stamp) * 1e-9, np.asarray(msg.effort)[self._order[1]])
+
+    def _on_diagnostics(self, msg: Any) -> None:
+        if self.closed:
+            return
+        t = time_ns(msg.header.stamp) * 1e-9
+        for s in msg.status:
+            level = level_name(s.level)
+            self.last_statuses[s.name] = (level, s.message)
+            self.stats.on_status(t, s.name, level, s.message)

@@ -9,6 +9,9 @@ Fixtures:
 * ``cableloop_suite_factory``: ``start(**same options)`` for several suites or custom set-ups;
   everything started is stopped at teardown.
 
+A test in which any node published an internal ERROR (an exception ``@guarded`` caught, i.e. a
+bug rather than bad input) fails at teardown, with the errors listed.
+
 Importing this module is cheap: rclpy is only imported when a fixture is used.
 """
 from __future__ import annotations
@@ -37,8 +40,26 @@ def cableloop_suite_factory() -> Iterator[Callable[..., Any]]:
         return handle
 
     yield start
+    errors = []
     for handle in reversed(started):
+        errors += internal_errors(handle)
         handle.suite.stop()
+    if errors:
+        pytest.fail("a node published an internal ERROR (a bug caught by @guarded): " + "; ".join(errors), pytrace=False)
+
+
+def internal_errors(handle: Any) -> list[str]:
+    """Internal ERRORs of a handle's suite: kept by its nodes, and seen by its probe from any node
+    (standalone ones too). ``@guarded`` keeps a node alive through a bug; this keeps the bug from
+    passing a test unnoticed."""
+    found = [f"{node.get_name()}: {text}" for node in handle.suite.nodes.values()
+             for text in getattr(node, "internal_errors", ())]
+    for stamp, name, level, message in list(handle.probe.status_log):
+        if name.endswith(": internal") and level == "ERROR":
+            text = f"{name.split(':')[0]}: {message}"
+            if text not in found:
+                found.append(text)
+    return found
 
 
 @pytest.fixture

@@ -20,7 +20,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import rclpy
 from rclpy.context import Context
@@ -33,6 +33,8 @@ from rclpy.signals import SignalHandlerOptions
 from cableloop_sim import DEFAULT_MECHANISM, CableloopError, load_mechanism
 
 MODES = ("realtime", "lockstep", "fast")
+#: The monitor's driver timeout (wall clock) in lock-step suites, unless a value is given.
+LOCKSTEP_DRIVER_TIMEOUT = 5.0
 NODE_KINDS = ("kinematics", "driver", "monitor", "recorder")
 _domain_lock = threading.Lock()
 _next_domain = [0]
@@ -79,34 +81,18 @@ class DomainLease:
 
 def params_file_mechanism(path: str | os.PathLike[str]) -> tuple[str | None, dict[str, Any]]:
     """The mechanism name and overrides a ROS parameter file sets for every node (its ``/**``
-    block). Missing, unreadable or malformed files, and mechanism keys in a node's own block (the
-    nodes would disagree about the robot), are :class:`SuiteError` s naming the file and key."""
-    from cableloop_sim.config import parse_yaml
-
+    block). The whole file is checked first (:func:`~cableloop_ros.params_file.check_params_file`):
+    a missing, unreadable or malformed file, an unknown node block or key, a value of the wrong
+    type, and mechanism keys in a node's own block (the nodes would disagree about the robot) are
+    :class:`SuiteError` s naming the file and key."""
     from .node_base import OVERRIDE_NAMES
-    path = Path(path)
-    if not path.is_file():
-        raise SuiteError(f"parameter file {str(path)!r} does not exist")
+    from .params_file import check_params_file
     try:
-        data = parse_yaml(path.read_text(), str(path))
+        blocks = check_params_file(path)
     except CableloopError as exc:
-        raise SuiteError(str(exc)) from exc
-    if not isinstance(data, dict):
-        raise SuiteError(f"{path}: a ROS parameter file is a mapping of node names to 'ros__parameters'")
-    keys = ("mechanism", *OVERRIDE_NAMES)
-    name, overrides = None, {}
-    for node, block in data.items():
-        params = (block or {}).get("ros__parameters") if isinstance(block, dict) else None
-        if not isinstance(params, dict):
-            raise SuiteError(f"{path}: '{node}' has no 'ros__parameters' mapping")
-        for key in keys:
-            if key in params and node != "/**":
-                raise SuiteError(f"{path}: '{node}.ros__parameters.{key}' sets the mechanism for one node only; "
-                                 "put it under '/**' so every node runs the same robot")
-        if node == "/**":
-            name = params.get("mechanism", name)
-            overrides = {k: v for k, v in params.items() if k in OVERRIDE_NAMES}
-    return name, overrides
+        raise SuiteError(str(exc)) from None
+    params = blocks.get("/**", {})
+    return params.get("mechanism"), {k: v for k, v in params.items() if k in OVERRIDE_NAMES}
 
 
 @dataclass
@@ -195,12 +181,25 @@ class Suite:
             params["mode"] = cfg.mode
         if kind == "kinematics" and cfg.mode == "lockstep":
             params["cycle_source"] = "external"
+        if kind == "monitor" and cfg.mode == "lockstep" and not self._file_sets("cableloop_monitor", "driver_timeout"):
+            # the driver's liveness is judged on the wall clock; in lock-step the suite's own
+            # pace (a loaded host, a slow hook) sets it, so the real-time 0.5 s would read a
+            # busy host as a dead driver. An explicit value (file or parameters) still wins.
+            params["driver_timeout"] = LOCKSTEP_DRIVER_TIMEOUT
         params.update(cfg.parameters.get(kind, {}))
         kwargs: dict[str, Any] = {"context": self.context,
                                   "parameter_overrides": [Parameter(k, value=v) for k, v in params.items()]}
         if cfg.params_file:
             kwargs["cli_args"] = ["--ros-args", "--params-file", str(cfg.params_file)]
         return kwargs
+
+    def _file_sets(self, node: str, key: str) -> bool:
+        """Whether the parameter file sets ``key`` for ``node`` (its block or ``/**``)."""
+        if not self.config.params_file:
+            return False
+        from .params_file import read_params_file
+        blocks = read_params_file(self.config.params_file)
+        return any(key in params for name, params in blocks.items() if name.lstrip("/") in (node, "**"))
 
     def _make(self, kind: str) -> Node:
         from .driver_node import DriverNode
@@ -402,43 +401,3 @@ def install_signal_handlers(suite: Suite) -> None:
         suite.request_stop()
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
-
-
-def run_single_node(cls: type, args: Iterable[str] | None = None) -> None:
-    """``main()`` of a node module: one node, its own context, parameters from ``--ros-args``.
-
-    The first SIGINT/SIGTERM only sets a flag, and the node is torn down after the spin loop
-    returns: letting rclpy's own handler shut the context down mid-spin races with a pending
-    take (``RuntimeError: Unable to convert call argument``) and could leave the process hanging.
-    It also re-arms the default action, so a second signal stops a node stuck in a callback."""
-    import sys
-    argv = list(sys.argv if args is None else args)
-    stop = threading.Event()
-    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-
-    def handler(signum: int, frame: Any) -> None:
-        stop.set()
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    for sig in previous:
-        signal.signal(sig, handler)
-    context = Context()
-    try:
-        rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
-        node = cls(context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        try:
-            while not stop.is_set() and context.ok():
-                executor.spin_once(timeout_sec=0.05)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            executor.remove_node(node)
-            executor.shutdown(timeout_sec=1.0)
-            node.destroy_node()
-    finally:
-        if context.ok():
-            rclpy.shutdown(context=context)
-        for sig, old in previous.items():
-            signal.signal(sig, old)

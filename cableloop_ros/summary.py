@@ -1,7 +1,12 @@
-"""The summary of a run: tracking error, lowest tension, slack events, and a figure of the target
-and measured paths and of the cable tensions against the slack threshold."""
+"""The summary of a run, computed as the run goes (bounded memory, so a long soak costs nothing
+more than a short run): tracking error, lowest tension and slack events by the one slack rule
+of the monitor (:class:`cableloop_sim.supervision.SlackRule`), the worst level each status
+reached and when, and a figure of the target and measured paths and of the cable tensions."""
 from __future__ import annotations
 
+import copy
+import math
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -9,15 +14,158 @@ from typing import Any
 import numpy as np
 
 from cableloop_sim import Mechanism
-from msgs_py import topics
-from msgs_py.convert import time_ns
+from cableloop_sim.supervision import SlackRule, SlackTracker
 
-SLACK_STATUS = topics.monitor_status_name(topics.CABLE_SLACK)
+#: Severity of each level for "worst" and ``--fail-on`` (STALE counts as an ERROR once the
+#: status has been fresh: a driver that stops mid-run is a failure; STALE at start-up is not).
+SEVERITY = {"OK": 0, "WARN": 1, "ERROR": 2, "STALE": 2}
+FAIL_LEVELS = {"warn": 1, "error": 2}
+
+
+class Series:
+    """A time series kept to at most ``capacity`` samples in one preallocated array: when full,
+    every other sample is dropped and only every ``stride``-th new one is kept (enough for a
+    figure), so a long run costs no more memory than a short one."""
+
+    def __init__(self, capacity: int = 20_000):
+        self.capacity = int(capacity) // 2 * 2
+        self._t = np.empty(self.capacity)
+        self._v: np.ndarray | None = None  # (capacity, width), allocated at the first sample
+        self.n = 0
+        self.stride = 1
+        self._seen = 0
+
+    def add(self, t: float, value: Any) -> None:
+        self._seen += 1
+        if (self._seen - 1) % self.stride:
+            return
+        value = np.asarray(value, dtype=float).ravel()
+        if self._v is None:
+            self._v = np.empty((self.capacity, value.size))
+        self._t[self.n], self._v[self.n] = t, value
+        self.n += 1
+        if self.n == self.capacity:
+            half = self.capacity // 2
+            self._t[:half], self._v[:half] = self._t[0::2], self._v[0::2]
+            self.n, self.stride = half, self.stride * 2
+
+    def arrays(self, width: int) -> tuple[np.ndarray, np.ndarray]:
+        if self._v is None:
+            return np.empty(0), np.empty((0, width))
+        return self._t[: self.n].copy(), self._v[: self.n].copy()
+
+
+@dataclass
+class StatusHistory:
+    """What one status did during the run."""
+
+    name: str
+    worst: str = "OK"
+    worst_at: float | None = None  # s, stamp of the first time it reached ``worst``
+    worst_message: str = ""
+    times_at_worst: int = 0  # entries into the worst level
+    final: str = ""
+    final_message: str = ""
+    fresh: bool = False  # has been anything but STALE
+
+    def add(self, t: float, level: str, message: str) -> None:
+        entering = level != self.final
+        self.final, self.final_message = level, message
+        self.fresh = self.fresh or level != "STALE"
+        if not self.fresh:
+            return  # STALE before the first data: start-up, not a failure
+        if self.worst_at is None or SEVERITY[level] > SEVERITY[self.worst]:
+            self.worst, self.worst_at, self.worst_message, self.times_at_worst = level, t, message, 1
+        elif level == self.worst and entering:
+            self.times_at_worst += 1
+
+    @property
+    def severity(self) -> int:
+        """For ``--fail-on``: the worst level reached once fresh (0 if never)."""
+        return SEVERITY[self.worst] if self.fresh else 0
+
+    def text(self) -> str:
+        if not self.fresh:
+            return f"{self.name}: STALE all along ({self.final_message})"
+        final = "" if self.final == self.worst else f", final {self.final}"
+        if self.worst == "OK":
+            return f"{self.name}: OK{final}"
+        times = f" ({self.times_at_worst} times)" if self.times_at_worst > 1 else ""
+        return f"{self.name}: worst {self.worst} at t={self.worst_at:.3f} s{times}: {self.worst_message}{final}"
+
+
+class RunStats:
+    """Fed with the run's target, measured position, measured tensions and statuses (stamps in
+    seconds of simulation time); :meth:`summary` at the end."""
+
+    def __init__(self, mech: Mechanism, rule: SlackRule, figure_points: int = 20_000):
+        self.mech, self.rule = mech, rule
+        self.slack = SlackTracker(mech.cable_names, rule)
+        self.target, self.measured = Series(figure_points), Series(figure_points)
+        self.tensions = Series(figure_points)
+        self.statuses: dict[str, StatusHistory] = {}
+        self._targets: deque[tuple[float, np.ndarray]] = deque(maxlen=2)
+        self._waiting: deque[tuple[float, np.ndarray]] = deque(maxlen=10_000)  # measured, ahead of the target
+        self._sq, self._n, self._max, self._final = 0.0, 0, 0.0, 0.0
+        self.t_min, self.t_max = math.inf, -math.inf
+
+    def _time(self, t: float) -> None:
+        self.t_min, self.t_max = min(self.t_min, t), max(self.t_max, t)
+
+    def on_target(self, t: float, p: np.ndarray) -> None:
+        self._time(t)
+        self.target.add(t, p)
+        self._targets.append((t, np.asarray(p, float)))
+        while self._waiting and self._waiting[0][0] <= t:
+            self._error(*self._waiting.popleft())
+
+    def on_measured(self, t: float, p: np.ndarray) -> None:
+        self._time(t)
+        self.measured.add(t, p)
+        if not self._targets:
+            return  # before the first target: nothing to track yet
+        if t > self._targets[-1][0]:
+            self._waiting.append((t, np.asarray(p, float)))  # judged once the target of its time is out
+        else:
+            self._error(t, np.asarray(p, float))
+
+    def _error(self, t: float, p: np.ndarray) -> None:
+        """Tracking error against the target at t (linear between the two latest targets)."""
+        (t0, p0), (t1, p1) = (self._targets[0], self._targets[-1])
+        target = p1 if t1 <= t0 or t >= t1 else p0 + (p1 - p0) * (t - t0) / (t1 - t0)
+        e = float(np.linalg.norm(target - p))
+        self._sq, self._n, self._max, self._final = self._sq + e * e, self._n + 1, max(self._max, e), e
+
+    def on_tensions(self, t: float, tensions: np.ndarray) -> None:
+        self._time(t)
+        self.tensions.add(t, tensions)
+        self.slack.update(t, dict(zip(self.mech.cable_names, tensions)))
+
+    def on_status(self, t: float, name: str, level: str, message: str) -> None:
+        self.statuses.setdefault(name, StatusHistory(name)).add(t, level, message)
+
+    def flush(self) -> None:
+        """Judge the measurements that came after the last target against it."""
+        while self._waiting:
+            self._error(*self._waiting.popleft())
+
+    def summary(self) -> "Summary":
+        self.flush()
+        rms = math.sqrt(self._sq / self._n) if self._n else 0.0
+        low = self.slack.lowest
+        duration = self.t_max - self.t_min if self.t_max > self.t_min else 0.0
+        return Summary(duration, rms, self._max, self._final, float("nan") if low is None else low[1],
+                       "-" if low is None else low[0], list(self.slack.events), self.rule,
+                       self.slack.longest_short_dip, {n: copy.copy(h) for n, h in sorted(self.statuses.items())})
+
+    def run_data(self) -> "RunData":
+        dof, n = self.mech.dof, len(self.mech.cable_names)
+        return RunData(*self.target.arrays(dof), *self.measured.arrays(dof), *self.tensions.arrays(n))
 
 
 @dataclass
 class RunData:
-    """Time series of a run (seconds; positions (n, dof); tensions (n, n_cables))."""
+    """Time series of a run for the figure (seconds; positions (n, dof); tensions (n, n_cables))."""
 
     target_t: np.ndarray
     target: np.ndarray
@@ -25,28 +173,6 @@ class RunData:
     measured: np.ndarray
     tension_t: np.ndarray
     tensions: np.ndarray
-    status_log: list[tuple[int, str, str, str]] = field(default_factory=list)
-
-    @classmethod
-    def from_probe(cls, probe: Any, mech: Mechanism) -> "RunData":
-        def series(topic: str, get):
-            msgs = probe.messages(topic)
-            t = np.array([time_ns(m.header.stamp) * 1e-9 for m in msgs])
-            if not msgs:  # e.g. a run stopped by a signal while starting
-                return t, np.zeros((0, 0))
-            return t, np.array([get(m) for m in msgs]).reshape(len(msgs), -1)
-        dof = mech.dof
-        pt = lambda m: [m.point.x, m.point.y, m.point.z][:dof]  # noqa: E731
-        tt, target = series(topics.TARGET.name, pt)
-        mt, measured = series(topics.EE_POSITION.name, pt)
-        order = None
-        def tens(m):
-            nonlocal order
-            if order is None:
-                order = [list(m.name).index(n) for n in mech.cable_names]
-            return np.asarray(m.effort)[order]
-        ct, tensions = series(topics.CABLE_TENSIONS.name, tens)
-        return cls(tt, target, mt, measured, ct, tensions, list(probe.status_log))
 
 
 @dataclass
@@ -57,48 +183,52 @@ class Summary:
     final_error: float
     min_tension: float
     min_tension_cable: str
-    slack_events: list[str]
-    threshold: float
+    slack_events: list
+    rule: SlackRule
+    longest_short_dip: float = 0.0
+    statuses: dict[str, StatusHistory] = field(default_factory=dict)
     bag: str | None = None
     figure: str | None = None
-    final_statuses: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def threshold(self) -> float:
+        return self.rule.threshold
+
+    def worst(self) -> int:
+        """The highest severity any status reached (see :data:`SEVERITY`)."""
+        return max((h.severity for h in self.statuses.values()), default=0)
+
+    def fails(self, fail_on: str | None) -> list[StatusHistory]:
+        """The statuses that reached the ``--fail-on`` level (``warn`` or ``error``)."""
+        if not fail_on:
+            return []
+        level = FAIL_LEVELS[fail_on]
+        return [h for h in self.statuses.values() if h.severity >= level]
 
     def text(self) -> str:
+        r = self.rule
+        events = self.slack_events
+        slack = f"{len(events)}" + (": " + "; ".join(e.text() for e in events[:5]) if events else "")
+        if len(events) > 5:
+            slack += f"; ... ({len(events) - 5} more)"
+        if not events and self.min_tension < r.threshold:
+            slack += (f" (the lowest tension stayed below {r.threshold:g} N for at most "
+                      f"{self.longest_short_dip * 1e3:.0f} ms, shorter than the {r.debounce * 1e3:.0f} ms debounce)")
         lines = [
             f"duration (sim)      {self.duration:.2f} s",
             f"tracking error      rms {self.tracking_rms * 1e3:.2f} mm, max {self.tracking_max * 1e3:.2f} mm, "
             f"final {self.final_error * 1e3:.2f} mm",
-            f"lowest tension      {self.min_tension:.2f} N (cable {self.min_tension_cable}; slack threshold {self.threshold:g} N)",
-            f"slack events        {len(self.slack_events)}" + (": " + "; ".join(self.slack_events[:5]) if self.slack_events else ""),
+            f"lowest tension      {self.min_tension:.2f} N (cable {self.min_tension_cable}; slack below {r.threshold:g} N "
+            f"for {r.debounce * 1e3:.0f} ms, taut again at {r.release_level:g} N)",
+            f"slack events        {slack}",
         ]
-        for name, level in self.final_statuses.items():
-            lines.append(f"status              {name}: {level}")
+        for history in self.statuses.values():
+            lines.append(f"status              {history.text()}")
         if self.figure:
             lines.append(f"figure              {self.figure}")
         if self.bag:
             lines.append(f"bag                 {self.bag}")
         return "\n".join(lines)
-
-
-def summarise(data: RunData, mech: Mechanism, threshold: float, statuses: dict[str, str] | None = None) -> Summary:
-    if len(data.measured) == 0 or len(data.target) == 0:
-        err = np.zeros(1)
-    else:
-        # the target at each measured stamp (both come from the same clock)
-        tgt = np.stack([np.interp(data.measured_t, data.target_t, data.target[:, j]) for j in range(mech.dof)], axis=1)
-        valid = data.measured_t >= data.target_t[0]
-        err = np.linalg.norm(tgt[valid] - data.measured[valid], axis=1) if valid.any() else np.zeros(1)
-    if len(data.tensions):
-        k = np.unravel_index(np.argmin(data.tensions), data.tensions.shape)
-        tmin, cable = float(data.tensions[k]), mech.cable_names[k[1]]
-    else:
-        tmin, cable = float("nan"), "-"
-    events = [f"t={s * 1e-9:.3f} s {msg}" for s, name, level, msg in data.status_log
-              if name == SLACK_STATUS and level == "ERROR"]
-    t_all = np.concatenate([data.measured_t, data.target_t]) if len(data.measured_t) else np.zeros(1)
-    return Summary(float(t_all.max() - t_all.min()) if t_all.size > 1 else 0.0, float(np.sqrt(np.mean(err**2))),
-                   float(err.max()), float(err[-1]), tmin, cable, events, float(threshold),
-                   final_statuses=dict(statuses or {}))
 
 
 def write_figure(data: RunData, mech: Mechanism, threshold: float, path: str | Path, title: str = "") -> str:

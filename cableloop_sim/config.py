@@ -285,13 +285,29 @@ def apply_overrides(data: dict[str, Any], schema: Schema, overrides: Mapping[str
             data.setdefault(section, {})
             if data[section] is None:
                 data[section] = {}
-            data[section][target] = value
+            data[section][target] = _override_value(value, schema[section][target])
     return data
+
+
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _override_value(value: Any, spec: Field) -> Any:
+    """Overrides often arrive as text (a command line, a ROS string parameter, ``preload="1e2"``):
+    a string that spells a number is that number for a numeric key, ``true``/``false`` a flag.
+    Anything else is left for validation to name."""
+    if isinstance(value, str):
+        text = value.strip()
+        if spec.kind in (float, int) and _NUMBER.fullmatch(text):
+            number = float(text)
+            return int(number) if spec.kind is int and number.is_integer() else number
+        if spec.kind is bool and text.lower() in ("true", "false"):
+            return text.lower() == "true"
+    return value
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
     """``["preload=2", "stiffness=-1"]`` -> ``{"preload": 2.0, "stiffness": -1.0}`` (YAML values)."""
-    import yaml
     out: dict[str, Any] = {}
     for item in items or ():
         if not isinstance(item, str) or "=" not in item:
@@ -301,7 +317,7 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", key):
             raise ConfigError(f"--set {item!r}: {key!r} is not a parameter name")
         try:
-            value = yaml.safe_load(text)
+            value = yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader; 1e2 is a number
         except yaml.YAMLError as exc:
             raise ConfigError(f"--set {item!r}: the value is not readable ({exc})") from exc
         if isinstance(value, str) and value.strip().lower() in ("nan", "inf", "-inf", "+inf", "infinity"):

@@ -371,8 +371,10 @@ class Mechanism:
         """The free cable spans at one pose, for drawing: (starts, ends, cable index of each span).
 
         Default: every span runs from P to a fixed pulley in ``self.anchors``, span j belonging to
-        cable ``self.span_cables[j]`` (one span per cable unless a family says otherwise)."""
-        P, _ = self._poses(p)
+        cable ``self.span_cables[j]`` (one span per cable unless a family says otherwise).
+        Defined for any finite pose, outside the footprint too: a robot pushed off its frame is
+        still drawn where it is."""
+        P, _ = as_batch(p, self.dof, "p")
         ends = self._span_anchors(P[0])
         cables = np.asarray(getattr(self, "span_cables", np.arange(len(ends))), dtype=int)
         return np.broadcast_to(P[0], ends.shape).copy(), ends, cables

@@ -59,6 +59,7 @@ class ReferenceGenerator:
         self._last_eval: tuple | None = None
         p = mech.home.copy() if start is None else as_batch(start, mech.dof, "start")[0][0]
         self.p, self.v, self.a = p, np.zeros(mech.dof), np.zeros(mech.dof)
+        self.t: float | None = None  # time of (p, v, a)
         self.move: Move | None = None
         self.teleop = VelocityTeleop(mech, limits, timeout=teleop_timeout, p=p.copy())
         self.mode = "hold"  # hold | move | teleop
@@ -69,8 +70,12 @@ class ReferenceGenerator:
         self.payload = as_batch(f_ext, self.mech.dof, "payload")[0][0]
 
     def set_goal(self, goal, t: float) -> GoalResult:
-        """Plan a move to ``goal`` from the present reference state; keep the old one if rejected."""
+        """Plan a move to ``goal`` from the reference state *at t* (the reference is brought to t
+        first), so the plan depends on the goal and its time only, not on whether a cycle already
+        ran at that stamp (a goal answered at once after the regular cycle): a lock-step re-drive
+        of a recorded run then reproduces its set-points. Keep the old move if rejected."""
         goal = as_batch(goal, self.mech.dof, "goal")[0][0]
+        self._advance(t)
         plan = plan_move(self.mech, self.p, self.v, self.a, goal, self.limits, t0=t, f_ext=self.payload)
         clamped = False
         if isinstance(plan, Rejection) and self.out_of_workspace == "clamp":
@@ -94,7 +99,8 @@ class ReferenceGenerator:
         self.last_valid_goal = plan.goal.copy()
 
     def set_twist(self, velocity, t: float) -> None:
-        """A teleop velocity command: the reference switches to teleop from its present state."""
+        """A teleop velocity command: the reference switches to teleop from its present state
+        (the next update integrates the new command from there)."""
         if self.mode != "teleop":
             self.teleop.p, self.teleop.v = self.p.copy(), self.v.copy()
             self.mode = "teleop"
@@ -102,19 +108,33 @@ class ReferenceGenerator:
         self.teleop.set_command(velocity, t)
 
     # -- cycle ---------------------------------------------------------------------
-    def update(self, t: float, dt: float) -> Setpoint:
-        """Advance the reference to time t (dt since the last cycle) and evaluate the model there."""
+    def update(self, t: float, dt: float | None = None) -> Setpoint:
+        """Advance the reference to time t and evaluate the model there. ``dt`` is the step of
+        the first update only (later ones step from the previous time); a repeated t does not
+        advance the reference again."""
+        self._advance(t, dt)
+        return self.evaluate(t)
+
+    def _advance(self, t: float, first_dt: float | None = None) -> None:
+        """Bring (p, v, a) to time t; idempotent for a repeated t."""
+        t = float(t)
+        if self.t is None:
+            dt = float(first_dt or 0.0)
+        else:
+            dt = t - self.t
+            if dt <= 0.0:
+                return
+        self.t = t
         if self.mode == "move" and self.move is not None:
             self.p, self.v, self.a = self.move.sample(t)
             if self.move.finished(t):
                 self.p, self.v, self.a = self.move.goal.copy(), np.zeros_like(self.v), np.zeros_like(self.a)
                 self.mode = "hold"
-        elif self.mode == "teleop":
+        elif self.mode == "teleop" and dt > 0.0:
             self.p, self.v, self.a = self.teleop.step(t, dt, self.payload)
             if not self.teleop.active(t):
                 self.mode = "hold"
                 self.v, self.a = np.zeros_like(self.v), np.zeros_like(self.a)
-        return self.evaluate(t)
 
     def evaluate(self, t: float) -> Setpoint:
         """The model at the present reference. The state is kept valid by construction (goals and

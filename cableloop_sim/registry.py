@@ -21,7 +21,7 @@ FAMILIES: dict[str, str] = {
     "planar_decoupled": "cableloop_sim.families.decoupled:DecoupledSlider",
 }
 
-__all__ = ["FAMILIES", "available_mechanisms", "family_class", "load_mechanism"]
+__all__ = ["FAMILIES", "available_mechanisms", "family_class", "flat_keys", "load_mechanism"]
 
 
 def family_class(family: str, source: str = "") -> type[Mechanism]:
@@ -29,6 +29,16 @@ def family_class(family: str, source: str = "") -> type[Mechanism]:
         raise ConfigError(f"{source}: unknown family {family!r} (known: {', '.join(FAMILIES)})")
     module, cls = FAMILIES[family].split(":")
     return getattr(importlib.import_module(module), cls)
+
+
+def flat_keys() -> tuple[str, ...]:
+    """Every flat override name some family accepts (its config keys, and the aliases such as
+    ``half_side``), sorted: the names ``load_mechanism(**overrides)``, ``--set`` and the ROS
+    parameters of the mechanism may use. Derived from the schemas, so a new key is never missed."""
+    from .config import ALIASES
+    keys = {key for family in FAMILIES for fields in family_class(family).full_schema().values() for key in fields}
+    keys |= {alias for alias, targets in ALIASES.items() if all(t in keys for t in targets)}
+    return tuple(sorted(keys))
 
 
 def load_mechanism(name_or_path: str | os.PathLike[str], **overrides: Any) -> Mechanism:

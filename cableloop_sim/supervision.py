@@ -1,5 +1,6 @@
-"""The monitor's judgements, without ROS: slack cables (debounced), workspace, tracking and the
-driver's liveness. Each check turns measurements into a :class:`Status` (level, message, values);
+"""The monitor's judgements, without ROS: slack cables (one rule with hysteresis, also used by
+the run summary), over-tension, workspace, tracking, the driver's liveness and whether every node
+runs the same mechanism. Each check turns measurements into a :class:`Status` (level, message, values);
 the monitor node only converts them to ``diagnostic_msgs`` and publishes."""
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .errors import InputError
 from .mechanism import Mechanism
 
 LEVELS = ("OK", "WARN", "ERROR", "STALE")
@@ -28,42 +30,275 @@ def _fmt(p) -> str:
     return "(" + ", ".join(f"{x:.4g}" for x in np.asarray(p, dtype=float)) + ")"
 
 
-class SlackCheck:
-    """A cable is slack when its tension has stayed below ``threshold`` for ``debounce`` seconds."""
+@dataclass(frozen=True)
+class Latch:
+    """A judgement with hysteresis on one signal: it *sets* once the value has been past ``level``
+    (below it, or above it with ``above=True``) for ``onset`` seconds, and *resets* once the value
+    has been back on the good side of ``release`` for ``hold`` seconds. Between ``level`` and
+    ``release`` it keeps its state, so a signal hovering at a limit does not flap."""
 
-    def __init__(self, names: Sequence[str], threshold: float, debounce: float):
+    level: float
+    release: float
+    onset: float = 0.0
+    hold: float = 0.0
+    above: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("level", "release", "onset", "hold"):
+            if not np.isfinite(getattr(self, name)):
+                raise InputError(f"{name} must be finite, got {getattr(self, name)!r}")
+        if self.onset < 0 or self.hold < 0:
+            raise InputError(f"onset and hold must be >= 0 s, got {self.onset!r}, {self.hold!r}")
+        if (self.release > self.level) if self.above else (self.release < self.level):
+            side = "at most" if self.above else "at least"
+            raise InputError(f"release level must be {side} the level {self.level:g}, got {self.release:g}")
+
+    def past(self, value: float) -> bool:
+        return value > self.level if self.above else value < self.level
+
+    def back(self, value: float) -> bool:
+        return value <= self.release if self.above else value >= self.release
+
+
+class LatchState:
+    """One channel of a :class:`Latch` over time: ``step(t, value)`` returns True when the state
+    changed. ``set_at`` is when the value first went past the level in the episode that set it
+    (the onset of the event), ``pending`` how long a not-yet-debounced crossing has lasted."""
+
+    __slots__ = ("rule", "active", "since", "set_at", "extreme")
+
+    def __init__(self, rule: Latch):
+        self.rule = rule
+        self.active = False
+        self.since: float | None = None  # start of the present crossing (towards a change of state)
+        self.set_at: float | None = None
+        self.extreme: float | None = None  # worst value of the present (or pending) episode
+
+    def step(self, t: float, value: float) -> bool:
+        r = self.rule
+        worse = (lambda a, b: max(a, b)) if r.above else (lambda a, b: min(a, b))
+        if not self.active:
+            if r.past(value):
+                if self.since is None:
+                    self.since, self.extreme = t, value
+                else:
+                    self.extreme = worse(self.extreme, value)
+                if t - self.since >= r.onset - 1e-12:
+                    self.active, self.set_at, self.since = True, self.since, None
+                    return True
+            else:
+                self.since = None
+            return False
+        self.extreme = worse(self.extreme, value) if self.extreme is not None else value
+        if r.back(value):
+            if self.since is None:
+                self.since = t
+            if t - self.since >= r.hold - 1e-12:
+                self.active, self.since = False, None
+                return True
+        else:
+            self.since = None
+        return False
+
+    def pending(self, t: float) -> float:
+        """Seconds a crossing towards a change of state has lasted (0 if none)."""
+        return 0.0 if self.since is None else t - self.since
+
+
+@dataclass(frozen=True)
+class SlackRule:
+    """The one slack judgement (monitor, run summary, tests): a cable is *slack* once its tension
+    has stayed below ``threshold`` for ``debounce`` seconds, and *taut* again once it has stayed at
+    or above ``release`` for ``debounce`` seconds (hysteresis: a tension hovering at the threshold
+    neither flaps nor counts twice). Defaults from the mechanism: the threshold is half its
+    ``min_tension`` (the floor the controller keeps every cable at, so servo and stretch errors do
+    not read as slack), the release ``min_tension`` itself."""
+
+    threshold: float
+    debounce: float = 0.01
+    release: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.threshold) and self.threshold >= 0):
+            raise InputError(f"slack threshold must be a finite tension >= 0 N, got {self.threshold!r}")
+        if not (np.isfinite(self.debounce) and self.debounce >= 0):
+            raise InputError(f"slack debounce must be a finite time >= 0 s, got {self.debounce!r}")
+        if self.release is not None and not (np.isfinite(self.release) and self.release >= self.threshold):
+            raise InputError(f"slack release must be at least the threshold {self.threshold:g} N, got {self.release!r}")
+
+    @classmethod
+    def for_mechanism(cls, mech: Mechanism, threshold: float | None = None, debounce: float = 0.01,
+                      release: float | None = None) -> "SlackRule":
+        f_min = float(mech.config["min_tension"])
+        thr = 0.5 * f_min if threshold is None or threshold < 0 else float(threshold)
+        rel = max(f_min, thr) if release is None or release < 0 else float(release)
+        return cls(thr, float(debounce), rel)
+
+    @property
+    def release_level(self) -> float:
+        return 2.0 * self.threshold if self.release is None else float(self.release)
+
+    def latch(self) -> Latch:
+        return Latch(self.threshold, self.release_level, onset=self.debounce, hold=self.debounce)
+
+
+@dataclass
+class SlackEvent:
+    """One slack episode of one cable: from the onset (first sample below the threshold) to the
+    moment it counted as taut again (None while still slack); its lowest tension."""
+
+    cable: str
+    start: float
+    end: float | None
+    lowest: float
+
+    def text(self) -> str:
+        until = "still slack at the end" if self.end is None else f"{(self.end - self.start) * 1e3:.0f} ms"
+        return f"t={self.start:.3f} s {self.cable} slack (lowest {self.lowest:.3g} N, {until})"
+
+
+class SlackTracker:
+    """Applies a :class:`SlackRule` to a stream of tensions (by cable name): the slack cables now,
+    every slack episode so far, and the dips below the threshold too short to count."""
+
+    def __init__(self, names: Sequence[str], rule: SlackRule):
         self.names = list(names)
-        self.threshold = float(threshold)
-        self.debounce = float(debounce)
-        self._below_since: dict[str, float | None] = {n: None for n in self.names}
-        self._last: dict[str, float] = {}
+        self.rule = rule
+        latch = rule.latch()
+        self._state = {n: LatchState(latch) for n in self.names}
+        self.events: list[SlackEvent] = []
+        self._open: dict[str, SlackEvent] = {}
+        self.last: dict[str, float] = {}
+        self.lowest: tuple[str, float] | None = None  # over the whole stream
+        self.longest_short_dip = 0.0  # s below the threshold without becoming slack
+        self._dip_start: dict[str, float | None] = {n: None for n in self.names}
+        self.t: float | None = None
+
+    def update(self, t: float, tensions: Mapping[str, float]) -> bool:
+        """Feed one sample; True if some cable changed state."""
+        changed = False
+        self.t = t
+        for name in self.names:
+            value = float(tensions[name])
+            self.last[name] = value
+            if self.lowest is None or value < self.lowest[1]:
+                self.lowest = (name, value)
+            st = self._state[name]
+            was = st.active
+            if st.step(t, value):
+                changed = True
+                if st.active:
+                    ev = SlackEvent(name, float(st.set_at), None, float(st.extreme))
+                    self.events.append(ev)
+                    self._open[name] = ev
+                    self._dip_start[name] = None
+                else:
+                    ev = self._open.pop(name)
+                    ev.end = float(t)
+                    st.extreme = None
+            elif st.active:
+                self._open[name].lowest = min(self._open[name].lowest, value)
+            if not was and not st.active:  # a dip that may end short of the debounce
+                if value < self.rule.threshold:
+                    if self._dip_start[name] is None:
+                        self._dip_start[name] = t
+                elif self._dip_start[name] is not None:
+                    self.longest_short_dip = max(self.longest_short_dip, t - self._dip_start[name])
+                    self._dip_start[name] = None
+        return changed
+
+    def slack(self) -> list[str]:
+        return [n for n in self.names if self._state[n].active]
+
+    def below(self) -> list[str]:
+        """Cables below the threshold now that are not (yet) slack."""
+        return [n for n in self.names if not self._state[n].active and self.last.get(n, np.inf) < self.rule.threshold]
+
+    def pending(self, name: str) -> float:
+        return self._state[name].pending(self.t or 0.0)
+
+
+def slack_events(t: Sequence[float], tensions: np.ndarray, names: Sequence[str], rule: SlackRule) -> SlackTracker:
+    """The rule applied to a recorded series (times (n,), tensions (n, n_cables) in ``names``
+    order): the tracker after the last sample, with its ``events``."""
+    tracker = SlackTracker(names, rule)
+    tensions = np.asarray(tensions, dtype=float)
+    for k in range(len(t)):
+        tracker.update(float(t[k]), dict(zip(names, tensions[k])))
+    return tracker
+
+
+class SlackCheck:
+    """The monitor's ``cable slack`` status: :class:`SlackTracker` on the measured tensions."""
+
+    def __init__(self, names: Sequence[str], rule: SlackRule):
+        self.rule = rule
+        self.tracker = SlackTracker(names, rule)
+
+    @property
+    def threshold(self) -> float:
+        return self.rule.threshold
+
+    def update(self, t: float, tensions: Mapping[str, float]) -> Status:
+        self.tracker.update(t, tensions)
+        return self.status()
+
+    def status(self, t: float | None = None) -> Status:
+        tr, rule = self.tracker, self.rule
+        if not tr.last:
+            return Status("STALE", "no cable tensions received yet")
+        values: dict[str, object] = {f"{n}_tension": round(tr.last[n], 6) for n in tr.names}
+        values.update(threshold=rule.threshold, release=rule.release_level, debounce_s=rule.debounce)
+        slack = tr.slack()
+        if slack:
+            detail = ", ".join(f"{n} ({tr.last[n]:.3g} N)" for n in slack)
+            return Status("ERROR", f"cable {detail} slack: below {rule.threshold:g} N for {rule.debounce * 1e3:.0f} ms "
+                          f"(taut again above {rule.release_level:g} N)", {"slack_cables": " ".join(slack), **values})
+        below = tr.below()
+        if below:
+            n = min(below, key=lambda c: tr.last[c])
+            return Status("OK", f"no cable slack; {n} at {tr.last[n]:.3g} N is below the {rule.threshold:g} N threshold "
+                          f"for {tr.pending(n) * 1e3:.0f} ms (slack after {rule.debounce * 1e3:.0f} ms)", values)
+        low = min(tr.names, key=lambda c: tr.last[c])
+        return Status("OK", f"all cables taut (lowest {low}: {tr.last[low]:.3g} N, threshold {rule.threshold:g} N)", values)
+
+
+class TensionCheck:
+    """``cable tension``: WARN while a measured tension is above the cable rating ``max_tension``
+    (immediately), clear once every cable has stayed at or below ``release`` (95 % of the rating)
+    for ``hold`` seconds."""
+
+    def __init__(self, names: Sequence[str], max_tension: float, hold: float = 0.1, release: float = 0.95):
+        self.names = list(names)
+        self.max_tension = float(max_tension)
+        latch = Latch(self.max_tension, release * self.max_tension, onset=0.0, hold=hold, above=True)
+        self._state = {n: LatchState(latch) for n in self.names}
+        self.last: dict[str, float] = {}
+        self.peak: dict[str, float] = {}
 
     def update(self, t: float, tensions: Mapping[str, float]) -> Status:
         for name in self.names:
             value = float(tensions[name])
-            self._last[name] = value
-            if value < self.threshold:
-                if self._below_since[name] is None:
-                    self._below_since[name] = t
-            else:
-                self._below_since[name] = None
-        return self.status(t)
+            self.last[name] = value
+            st = self._state[name]
+            if st.step(t, value) and st.active:
+                self.peak[name] = value
+            if st.active:
+                self.peak[name] = max(self.peak.get(name, value), value)
+        return self.status()
 
-    def slack(self, t: float) -> list[str]:
-        return [n for n, since in self._below_since.items() if since is not None and t - since >= self.debounce - 1e-12]
-
-    def status(self, t: float) -> Status:
-        if not self._last:
+    def status(self) -> Status:
+        if not self.last:
             return Status("STALE", "no cable tensions received yet")
-        slack = self.slack(t)
-        values = {f"{n}_tension": round(self._last[n], 6) for n in self.names}
-        values["threshold"] = self.threshold
-        if slack:
-            detail = ", ".join(f"{n} ({self._last[n]:.3g} N)" for n in slack)
-            return Status("ERROR", f"cable {detail} slack: below {self.threshold:g} N for {self.debounce * 1e3:.0f} ms",
-                          {"slack_cables": " ".join(slack), **values})
-        low = min(self.names, key=lambda n: self._last[n])
-        return Status("OK", f"all cables taut (lowest {low}: {self._last[low]:.3g} N)", values)
+        over = [n for n in self.names if self._state[n].active]
+        high = max(self.names, key=lambda n: self.last[n])
+        values = {"max_tension": self.max_tension, "highest_cable": high, "highest_tension": round(self.last[high], 6)}
+        if over:
+            detail = ", ".join(f"{n} at {self.last[n]:.4g} N (peak {self.peak[n]:.4g} N)" for n in over)
+            return Status("WARN", f"cable {detail} above max_tension {self.max_tension:g} N",
+                          {**values, "over_cables": " ".join(over)})
+        return Status("OK", f"every cable within max_tension {self.max_tension:g} N (highest {high}: "
+                      f"{self.last[high]:.4g} N)", values)
 
 
 class WorkspaceCheck:
@@ -87,9 +322,11 @@ class WorkspaceCheck:
     def status(self) -> Status:
         if self.position is None:
             return Status("STALE", "no end-effector position received yet")
+        values = {"position": self.position.round(6).tolist()}
+        if not bool(self.mech.footprint.contains(self.position[None])[0]):
+            return Status("ERROR", f"end-effector outside the footprint at {_fmt(self.position)}", values)
         box = np.stack([self.payload, self.payload])
         inside = bool(self.mech.in_workspace(self.position, box, self.f_min))
-        values = {"position": self.position.round(6).tolist()}
         if not inside:
             from .trajectory import explain
             why = explain(self.mech, self.position, self.payload, self.f_min)
@@ -102,18 +339,33 @@ class WorkspaceCheck:
 
 class TrackingCheck:
     """Distance between the target and the measured end-effector: WARN above ``warn``, ERROR above
-    ``error`` (metres), judged on the latest target and the latest measurement."""
+    ``error`` (metres), judged on the latest target and the latest measurement, each level with
+    hysteresis: it clears once the error has stayed below ``release`` x its limit for ``hold``
+    seconds (of the measurements' time), so an error hovering at a limit does not flap."""
 
-    def __init__(self, warn: float, error: float):
-        self.warn, self.error = float(warn), float(error)
+    def __init__(self, warn: float, error: float, hold: float = 0.1, release: float = 0.8):
         self.target: np.ndarray | None = None
         self.measured: np.ndarray | None = None
+        self.hold, self.release = float(hold), float(release)
+        self.set_limits(warn, error)
 
-    def update(self, target=None, measured=None) -> Status:
+    def set_limits(self, warn: float, error: float) -> None:
+        self.warn, self.error = float(warn), float(error)
+        self._warn = LatchState(Latch(self.warn, self.release * self.warn, hold=self.hold, above=True))
+        self._error = LatchState(Latch(self.error, self.release * self.error, hold=self.hold, above=True))
+        self._t = 0.0
+
+    def update(self, target=None, measured=None, t: float | None = None) -> Status:
         if target is not None:
             self.target = np.asarray(target, dtype=float)
         if measured is not None:
             self.measured = np.asarray(measured, dtype=float)
+        if t is not None:
+            self._t = float(t)
+        if self.target is not None and self.measured is not None:
+            err = float(np.linalg.norm(self.target - self.measured))
+            self._warn.step(self._t, err)
+            self._error.step(self._t, err)
         return self.status()
 
     def status(self) -> Status:
@@ -122,10 +374,12 @@ class TrackingCheck:
         err = float(np.linalg.norm(self.target - self.measured))
         values = {"error_m": round(err, 9), "target": self.target.round(6).tolist(),
                   "measured": self.measured.round(6).tolist()}
-        if err > self.error:
-            return Status("ERROR", f"tracking error {err * 1e3:.2f} mm > {self.error * 1e3:.2f} mm", values)
-        if err > self.warn:
-            return Status("WARN", f"tracking error {err * 1e3:.2f} mm > {self.warn * 1e3:.2f} mm", values)
+        if self._error.active:
+            return Status("ERROR", f"tracking error {err * 1e3:.2f} mm (above {self.error * 1e3:.2f} mm "
+                          f"since t={self._error.set_at:.3f} s)", values)
+        if self._warn.active:
+            return Status("WARN", f"tracking error {err * 1e3:.2f} mm (above {self.warn * 1e3:.2f} mm "
+                          f"since t={self._warn.set_at:.3f} s)", values)
         return Status("OK", f"tracking error {err * 1e3:.2f} mm", values)
 
 
@@ -148,3 +402,31 @@ class LivenessCheck:
             return Status("STALE", f"no state from the driver for {age:.2f} s (timeout {self.timeout:g} s)",
                           {"age_s": round(age, 3)})
         return Status("OK", "driver publishing", {"age_s": round(age, 3)})
+
+
+class MechanismCheck:
+    """``mechanism``: ERROR when the nodes heard from (their ``mechanism`` statuses carry the
+    identity of :func:`cableloop_sim.identity.mechanism_identity`) do not all run the monitor's
+    own mechanism. A node not heard from for ``timeout`` seconds (wall clock) is forgotten, so a
+    node restarted with the right robot clears the error."""
+
+    def __init__(self, node: str, mechanism: str, identity: str, timeout: float = 5.0):
+        self.node, self.mechanism, self.identity = node, mechanism, identity
+        self.timeout = float(timeout)
+        self.heard_from: dict[str, tuple[str, str, float]] = {}
+
+    def heard(self, node: str, mechanism: str, identity: str, wall: float) -> None:
+        self.heard_from[node] = (mechanism, identity, wall)
+
+    def status(self, wall: float) -> Status:
+        self.heard_from = {n: v for n, v in self.heard_from.items() if wall - v[2] <= self.timeout}
+        others = sorted((n, v) for n, v in self.heard_from.items() if n != self.node)
+        values = {"mechanism": self.mechanism, "mechanism_id": self.identity,
+                  **{f"{n}_mechanism_id": v[1] for n, v in others}}
+        wrong = [(n, v) for n, v in others if v[1] != self.identity]
+        if wrong:
+            detail = "; ".join(f"{n} runs {v[0]} (id {v[1]})" for n, v in wrong)
+            return Status("ERROR", f"nodes disagree about the robot: {detail}, but {self.node} runs "
+                          f"{self.mechanism} (id {self.identity})", values)
+        names = ", ".join([self.node] + [n for n, _ in others])
+        return Status("OK", f"{names} run {self.mechanism} (id {self.identity})", values)

@@ -13,7 +13,7 @@ from typing import Any
 from rclpy.qos import QoSProfile
 
 from .errors import MessageError, TypeDefinitionError
-from .qos import CLOCK_QOS, COMMAND_QOS, ROSOUT_QOS, STATE_QOS
+from .qos import CLOCK_QOS, COMMAND_QOS, INPUT_QOS, RECORD_QOS, ROSOUT_QOS, STATE_QOS
 
 
 @lru_cache(maxsize=None)
@@ -57,11 +57,11 @@ class Topic:
 _P, _T, _W, _J = ("geometry_msgs/msg/PointStamped", "geometry_msgs/msg/TwistStamped",
                   "geometry_msgs/msg/WrenchStamped", "sensor_msgs/msg/JointState")
 
-GOAL = Topic("/cableloop/goal", _P, COMMAND_QOS, "user -> kinematics",
+GOAL = Topic("/cableloop/goal", _P, INPUT_QOS, "user -> kinematics",
              "Cartesian goal (frame `world` or empty)")
-GOAL_TWIST = Topic("/cableloop/goal_twist", _T, COMMAND_QOS, "user -> kinematics",
+GOAL_TWIST = Topic("/cableloop/goal_twist", _T, INPUT_QOS, "user -> kinematics",
                    "velocity teleop; linear part used; stops after 0.1 s without input")
-PAYLOAD_WRENCH = Topic("/cableloop/payload_wrench", _W, COMMAND_QOS, "user -> kinematics",
+PAYLOAD_WRENCH = Topic("/cableloop/payload_wrench", _W, INPUT_QOS, "user -> kinematics",
                        "expected external force for the statics")
 TARGET = Topic("/cableloop/target", _P, STATE_QOS, "kinematics",
                "the reference being tracked now")
@@ -77,7 +77,7 @@ CABLE_TENSIONS = Topic("/cableloop/cable_tensions", _J, STATE_QOS, "driver",
                        "measured in simulation: position = length, effort = tension")
 EE_POSITION = Topic("/cableloop/ee_position", _P, STATE_QOS, "driver",
                     "measured end-effector position")
-DISTURBANCE_WRENCH = Topic("/cableloop/disturbance_wrench", _W, COMMAND_QOS, "user -> driver",
+DISTURBANCE_WRENCH = Topic("/cableloop/disturbance_wrench", _W, INPUT_QOS, "user -> driver",
                            "external force applied in simulation")
 MARKERS = Topic("/cableloop/markers", "visualization_msgs/msg/MarkerArray", STATE_QOS, "driver",
                 "pulleys, cables coloured by tension")
@@ -85,15 +85,31 @@ DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", STATE
                     "all nodes, monitor", "statuses of the monitor and the nodes")
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", CLOCK_QOS, "driver",
               "simulation time (use_sim_time)")
+# The record of every applied input (contract section 6): each input the suite acted on, as it
+# was applied, stamped with the cycle (kinematics) or simulation time (driver) it took effect at.
+# The publishers exist from start-up, so the recorder has them before the first input, and
+# ``cableloop run --goals BAG`` re-drives a run from them.
+APPLIED_GOAL = Topic("/cableloop/applied/goal", _P, RECORD_QOS, "kinematics",
+                     "record: each goal applied, stamped with its cycle")
+APPLIED_TWIST = Topic("/cableloop/applied/goal_twist", _T, RECORD_QOS, "kinematics",
+                      "record: each teleop twist applied, stamped with its cycle")
+APPLIED_PAYLOAD = Topic("/cableloop/applied/payload_wrench", _W, RECORD_QOS, "kinematics",
+                        "record: each expected payload applied, stamped with its cycle")
+APPLIED_DISTURBANCE = Topic("/cableloop/applied/disturbance_wrench", _W, RECORD_QOS, "driver",
+                            "record: each disturbance applied, stamped with the simulation time")
 ROSOUT = Topic("/rosout", "rcl_interfaces/msg/Log", ROSOUT_QOS, "all nodes -> recorder",
                "log messages (recorded, not part of the contract table)")
 
-#: The contract table in its order, then ``/rosout`` (recorded too).
+#: The contract table in its order, the record of applied inputs, then ``/rosout`` (recorded too).
 ALL_TOPICS: tuple[Topic, ...] = (
     GOAL, GOAL_TWIST, PAYLOAD_WRENCH, TARGET, SLIDER_SETPOINTS, TENSION_ESTIMATES,
     SPRING_ESTIMATES, JOINT_STATES, CABLE_TENSIONS, EE_POSITION, DISTURBANCE_WRENCH, MARKERS,
-    DIAGNOSTICS, CLOCK, ROSOUT,
+    DIAGNOSTICS, CLOCK, APPLIED_GOAL, APPLIED_TWIST, APPLIED_PAYLOAD, APPLIED_DISTURBANCE, ROSOUT,
 )
+#: input topic -> the record of what was applied from it
+APPLIED: dict[str, Topic] = {GOAL.name: APPLIED_GOAL, GOAL_TWIST.name: APPLIED_TWIST,
+                             PAYLOAD_WRENCH.name: APPLIED_PAYLOAD, DISTURBANCE_WRENCH.name: APPLIED_DISTURBANCE}
+INPUTS: tuple[Topic, ...] = (GOAL, GOAL_TWIST, PAYLOAD_WRENCH, DISTURBANCE_WRENCH)
 _BY_NAME = {t.name: t for t in ALL_TOPICS}
 
 
@@ -113,7 +129,8 @@ def find_topic(name: str) -> Topic | None:
 # Monitor statuses (contract section 3).
 MONITOR_PREFIX = "cableloop_monitor: "
 CABLE_SLACK, WORKSPACE, TRACKING, DRIVER = "cable slack", "workspace", "tracking", "driver"
-MONITOR_STATUSES = (CABLE_SLACK, WORKSPACE, TRACKING, DRIVER)
+CABLE_TENSION, MECHANISM = "cable tension", "mechanism"  # contract section 6
+MONITOR_STATUSES = (CABLE_SLACK, WORKSPACE, TRACKING, DRIVER, CABLE_TENSION, MECHANISM)
 
 
 def monitor_status_name(status: str) -> str:

@@ -16,3 +16,19 @@ def random_poses(mech, n: int, rng: np.random.Generator, shrink: float = 0.9) ->
         p = p[mech.footprint.margin(p) > 1e-3 * mech.footprint.scale]
         out = np.concatenate([out, p])
     return out[:n]
+
+
+def all_finite(msg) -> bool:
+    """Every float in a message (recursively) is finite."""
+    import math
+    if isinstance(msg, float):
+        return math.isfinite(msg)
+    if isinstance(msg, (list, tuple)) or type(msg).__name__ == "array":
+        return all(all_finite(x) for x in msg)
+    if hasattr(msg, "get_fields_and_field_types"):
+        return all(all_finite(getattr(msg, f)) for f in msg.get_fields_and_field_types())
+    return True
+
+
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec

@@ -334,17 +334,19 @@ class DecoupledSlider(Mechanism):
     def slider_positions(self, p: Any) -> np.ndarray:
         """s_1 = (d_1, s_y), s_2 = (d_1, -s_y), s_3 = (s_x, d_2), s_4 = (-s_x, d_2), (N, 4, 2) (Sec. 7.1.1)."""
         P, single = self._poses(p)
+        return unbatch(self._slider_points(P), single)
+
+    def _slider_points(self, P: np.ndarray) -> np.ndarray:
         x, y = P[:, 0], P[:, 1]
         w, h = np.full_like(x, self.half_width), np.full_like(x, self.half_height)
-        S = np.stack([np.stack([x, h], 1), np.stack([x, -h], 1), np.stack([w, y], 1), np.stack([-w, y], 1)], axis=1)
-        return unbatch(S, single)
+        return np.stack([np.stack([x, h], 1), np.stack([x, -h], 1), np.stack([w, y], 1), np.stack([-w, y], 1)], axis=1)
 
     #: cable indices (role order of ``cable_names``) of the P-slider cables x_ps3, x_ps4, y_ps1, y_ps2
     span_cables = np.array([5, 6, 12, 13])
 
     def _span_anchors(self, p: np.ndarray) -> np.ndarray:
         """The free spans drawn for this mechanism: P -> S3, S4 (x assist) and P -> S1, S2 (y)."""
-        return self.slider_positions(p)[[2, 3, 0, 1]]
+        return self._slider_points(np.asarray(p, float)[None])[0][[2, 3, 0, 1]]  # any pose (drawing)
 
     # -- statics, dynamics (7.12)-(7.13), (7.40)-(7.60) --------------------------------
     def _axis_forces(self, A: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, None]:

@@ -17,11 +17,11 @@ from msgs_py.cdr import serialize
 def sample(topic: str, i: int):
     """A message for ``topic``, different for each ``i``."""
     stamp = 1_000_000_000 + i
-    if topic in (T.GOAL.name, T.TARGET.name, T.EE_POSITION.name):
+    if topic in (T.GOAL.name, T.TARGET.name, T.EE_POSITION.name, T.APPLIED_GOAL.name):
         return C.point_stamped([0.01 * i, -0.02 * i], "world", stamp)
-    if topic == T.GOAL_TWIST.name:
+    if topic in (T.GOAL_TWIST.name, T.APPLIED_TWIST.name):
         return C.twist_stamped([0.1 + i, 0.2], "world", stamp)
-    if topic in (T.PAYLOAD_WRENCH.name, T.DISTURBANCE_WRENCH.name):
+    if topic in (T.PAYLOAD_WRENCH.name, T.DISTURBANCE_WRENCH.name, T.APPLIED_PAYLOAD.name, T.APPLIED_DISTURBANCE.name):
         return C.wrench_stamped([1.5 * i, 0.0, -9.81], "world", stamp)
     if topic in (T.SLIDER_SETPOINTS.name, T.JOINT_STATES.name):
         return C.joint_state(["q1", "q2"], [0.1 * i, 0.2], [0.0, -0.5 * i], [1.0, 2.0 + i],

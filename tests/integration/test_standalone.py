@@ -100,7 +100,7 @@ def test_each_node_runs_as_its_own_process(tmp_path, domain_id):
 STUCK_NODE = """
 import sys, time
 from rclpy.node import Node
-from cableloop_ros.suite import run_single_node
+from cableloop_ros.spin import run_single_node
 
 class Stuck(Node):
     def __init__(self, **kw):

@@ -24,13 +24,24 @@ CONTRACT_TABLE = [
     ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray"),
     ("/clock", "rosgraph_msgs/msg/Clock"),
 ]
+#: Contract section 6, "a record of every applied input": the topics the project names for it.
+RECORD = [
+    ("/cableloop/applied/goal", "geometry_msgs/msg/PointStamped"),
+    ("/cableloop/applied/goal_twist", "geometry_msgs/msg/TwistStamped"),
+    ("/cableloop/applied/payload_wrench", "geometry_msgs/msg/WrenchStamped"),
+    ("/cableloop/applied/disturbance_wrench", "geometry_msgs/msg/WrenchStamped"),
+]
 COMMANDS = {"/cableloop/goal", "/cableloop/goal_twist", "/cableloop/payload_wrench",
             "/cableloop/slider_setpoints", "/cableloop/disturbance_wrench"}
 
 
-def test_all_topics_is_the_contract_table_in_order_then_rosout():
-    assert [(t.name, t.type) for t in ALL_TOPICS] == CONTRACT_TABLE + [
+def test_all_topics_is_the_contract_table_in_order_then_the_record_then_rosout():
+    assert [(t.name, t.type) for t in ALL_TOPICS] == CONTRACT_TABLE + RECORD + [
         ("/rosout", "rcl_interfaces/msg/Log")]
+    assert {i: r.name for i, r in T.APPLIED.items()} == {
+        "/cableloop/goal": "/cableloop/applied/goal", "/cableloop/goal_twist": "/cableloop/applied/goal_twist",
+        "/cableloop/payload_wrench": "/cableloop/applied/payload_wrench",
+        "/cableloop/disturbance_wrench": "/cableloop/applied/disturbance_wrench"}
 
 
 @pytest.mark.parametrize("name,type_name", CONTRACT_TABLE)
@@ -103,7 +114,7 @@ def test_clock_qos_is_what_rclpy_time_source_subscribes_with(ros_context):
 
 
 def test_monitor_status_names():
-    assert T.MONITOR_STATUSES == ("cable slack", "workspace", "tracking", "driver")
+    assert T.MONITOR_STATUSES == ("cable slack", "workspace", "tracking", "driver", "cable tension", "mechanism")
     assert T.monitor_status_name("cable slack") == "cableloop_monitor: cable slack"
     with pytest.raises(MessageError, match="slack"):
         T.monitor_status_name("slack")
