@@ -209,15 +209,13 @@ def test_a_signal_while_the_suite_starts_still_ends_in_a_summary(tmp_path, domai
 
 
 def test_the_summary_of_a_run_with_no_messages():
-    from cableloop_ros.summary import RunData, summarise
+    from cableloop_ros.summary import RunStats
     from cableloop_sim import load_mechanism
+    from cableloop_sim.supervision import SlackRule
 
-    class NoMessages:
-        status_log: list = []
-
-        def messages(self, topic):
-            return []
     mech = load_mechanism("planar_symmetric")
-    data = RunData.from_probe(NoMessages(), mech)
-    text = summarise(data, mech, 0.5, {}).text()
+    stats = RunStats(mech, SlackRule.for_mechanism(mech))
+    text = stats.summary().text()
     assert "duration (sim)      0.00 s" in text and "slack events        0" in text
+    data = stats.run_data()  # the figure of an empty run has empty series of the right width
+    assert data.target.shape == (0, mech.dof) and data.tensions.shape == (0, len(mech.cable_names))

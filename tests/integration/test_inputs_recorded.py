@@ -184,3 +184,49 @@ def test_run_goals_bag_re_drives_a_push_and_fail_on_gates_the_exit_code(tmp_path
     assert "worst ERROR" in lines["cableloop_monitor: tracking"]
     events = out.stdout.split("slack events", 1)[1].splitlines()[0]
     assert int(events.split()[0].rstrip(":")) >= 1
+
+
+def test_goals_bag_re_drives_a_split_bag_read_by_rosbags_too(tmp_path):
+    """A run recorded in several files (``--max-bag-duration``): the record of applied inputs
+    spans them, ``BagInputSource`` takes it whole and in order (checked against rosbags, an
+    independent reader), and a lock-step re-drive reproduces the recorded set-points."""
+    from rosbags.highlevel import AnyReader
+
+    from cableloop_ros.bag.options import RecordingOptions
+    suite = Suite(SuiteConfig(nodes=("kinematics", "driver", "monitor", "recorder"), mechanism="planar_symmetric",
+                              mode="lockstep", bag_dir=str(tmp_path), run_id="split",
+                              recording=RecordingOptions(max_bag_duration=0.5)))
+    suite.start()
+    goals = [(0.04, 0.02), (-0.05, 0.03), (0.02, -0.06), (0.0, 0.0)]
+    try:
+        probe = suite.add_node(Probe(context=suite.context))
+        suite.drain(0.05)
+        for k, p in enumerate(goals):
+            suite.advance(0.3)
+            probe.publish_goal(p)
+            if k == 1:
+                probe.publish_disturbance([8.0, -4.0], suite.sim_time_ns)
+                suite.count_driver_input()
+            suite.count_input()
+        suite.advance(0.8)
+    finally:
+        suite.stop()
+    bag = tmp_path / "split"
+    files = sorted(bag.glob("*.mcap"))
+    assert len(files) >= 3, files
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic in (topics.APPLIED_GOAL.name, topics.APPLIED_DISTURBANCE.name)]
+        theirs = [(c.topic, reader.deserialize(raw, c.msgtype)) for c, _, raw in reader.messages(connections=conns)]
+    assert [(m.point.x, m.point.y) for t, m in theirs if t == topics.APPLIED_GOAL.name] == goals
+    source = BagInputSource(bag)
+    assert source.from_record
+    ours = [(topic, m) for _, topic, m in source.items]
+    assert [(m.point.x, m.point.y) for t, m in ours if t == topics.GOAL.name] == goals
+    assert [(m.wrench.force.x, m.wrench.force.y) for t, m in ours if t == topics.DISTURBANCE_WRENCH.name] == [(8.0, -4.0)]
+    assert len(ours) == len(theirs) == len(goals) + 1
+    original = last_per_stamp(m.message for m in iter_decoded(bag, topics=[topics.SLIDER_SETPOINTS.name]))
+    replayed = redrive(bag, max(original) * 1e-9)
+    common = sorted(set(original) & set(replayed))
+    assert len(common) >= 0.95 * len(original)
+    diff = max(np.abs(original[t] - replayed[t]).max() for t in common)
+    assert diff <= 1e-9, diff
