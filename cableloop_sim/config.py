@@ -59,6 +59,22 @@ def vector(doc: str, length: int | None = None, **kw: Any) -> Field:
     return Field(list, doc, None, "", length=length, **kw)
 
 
+def _is_range(v: Any) -> bool:
+    return isinstance(v, list) and len(v) == 2 and all(isinstance(x, float) for x in v) and v[0] < v[1]
+
+
+def _ranges(v: Any) -> bool:
+    """[low, high] (every item the same), or one [low, high] per item."""
+    return _is_range(v) or (isinstance(v, list) and len(v) > 0 and all(_is_range(x) for x in v))
+
+
+def motion_range(doc: str) -> Field:
+    """An optional [low, high] range in metres (or one per actuator/spring); null or absent: the
+    default the family derives from its geometry (the whole footprint, see ``Mechanism.limits``)."""
+    return Field(list, doc, _ranges, "[low, high] with low < high, or one such pair per item",
+                 required=False, default=None)
+
+
 Schema = Mapping[str, Mapping[str, Field]]
 
 # Sections shared by every family: masses, cable limits, actuators and simulation settings.
@@ -252,7 +268,7 @@ def validate(data: Mapping[str, Any], schema: Schema, source: str) -> MechanismC
         values: dict[str, Any] = {}
         for key, spec in fields.items():
             where = f"{source}: '{section}.{key}'"
-            if key in raw:
+            if key in raw and not (raw[key] is None and not spec.required):
                 values[key] = _coerce(raw[key], spec, where)
             elif spec.required:
                 raise ConfigError(f"{source}: missing key '{section}.{key}' ({spec.doc})")

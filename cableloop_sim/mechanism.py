@@ -20,7 +20,8 @@ import numpy as np
 
 from ._arrays import as_batch, broadcast_rows, finite_scalar, require_finite, unbatch
 from .config import COMMON_SCHEMA, MechanismConfig, Schema, merge_schema
-from .errors import InputError, NotApplicableError, SolverError
+from .errors import ConfigError, InputError, NotApplicableError, SolverError
+from .feasibility import Bounds, Loads, Verdict, all_of, feasible, judge
 from .geometry import Footprint
 from .zonotope import Zonotopes
 
@@ -59,13 +60,19 @@ class Forces(_Result):
     tensions: np.ndarray
     actuator_forces: np.ndarray
     _spring_forces: np.ndarray | None
-    feasible: np.ndarray
+    feasible: np.ndarray  # every limit of the feasibility rule satisfied (``verdict``)
     slack: np.ndarray  # per cable: tension below f_min
     _mechanism: str
+    verdict: Verdict | None = None  # the rule's answer, batched (length 1 for one pose)
 
     @property
     def spring_forces(self) -> np.ndarray:
         return self._springs(self._spring_forces, "spring forces")
+
+    def reason(self, i: int = 0) -> str:
+        """The limits broken at pose i in words ('' if feasible), e.g. ``cable a1 would need
+        446 N (max 100 N)``."""
+        return "" if self.verdict is None else self.verdict.reason(i)
 
 
 @dataclass(frozen=True)
@@ -97,6 +104,7 @@ class Mechanism:
         self._setup()
         self.home = np.zeros(self.dof) if not hasattr(self, "home") else self.home
         self.bounds = np.stack([self.footprint.lower, self.footprint.upper])
+        self.limits = self._make_limits()
 
     @classmethod
     def full_schema(cls) -> dict[str, dict[str, Any]]:
@@ -121,11 +129,15 @@ class Mechanism:
         """d delta/dp, (N, n_spring, dof)."""
         raise NotApplicableError(f"{self.name} has no springs")
 
-    def _statics(self, P: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """(tensions, actuator forces, spring forces or None) for physical external forces F."""
+    def _statics(self, P: np.ndarray, F: np.ndarray, floor: float | None = None) -> tuple:
+        """(tensions, actuator forces, spring forces or None[, distribution found or None[,
+        (actuator positions, spring deformations or None) if computed on the way]]) for physical
+        external forces F. ``floor`` (redundant families): the lower end of the tension window
+        their distribution works in, if not the config's ``min_tension``."""
         raise NotImplementedError
 
-    def _dynamics(self, P: np.ndarray, V: np.ndarray, A: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    def _dynamics(self, P: np.ndarray, V: np.ndarray, A: np.ndarray, F: np.ndarray,
+                  floor: float | None = None) -> tuple:
         raise NotImplementedError
 
     def _force_box(self, P: np.ndarray, f_min: float, f_max: float | None, **options: Any) -> tuple[np.ndarray, ...]:
@@ -174,21 +186,100 @@ class Mechanism:
         F = np.zeros((n, self.dof)) if f_ext is None else broadcast_rows(f_ext, n, self.dof, "f_ext")
         return F + self.end_effector_mass * self.gravity_vector
 
-    def _package(self, out: tuple, single: bool, f_min: float) -> Forces:
+    def _floor(self, f_min: Any) -> float:
+        """The tension floor of a call: ``f_min`` if given, else the config's ``min_tension``."""
+        return self.limits.min_tension if f_min is None else finite_scalar(f_min, "f_min", minimum=0.0)
+
+    def _loads(self, P: np.ndarray, out: tuple) -> Loads:
+        """The rule's input from a statics/dynamics hook's output at poses P (positions by IK)."""
+        q = delta = None
+        if self.limits.travel is not None or self.limits.stroke is not None:
+            q, delta = out[4] if len(out) > 4 and out[4] is not None else self._ik(P)[:2]
+        return Loads(out[0], out[1], out[2], q, delta, out[3] if len(out) > 3 else None)
+
+    def _verdict(self, P: np.ndarray, out: tuple, f_min: float) -> Verdict:
+        """The feasibility rule (:func:`cableloop_sim.feasibility.judge`) on a hook's output."""
+        return judge(self._loads(P, out), self.limits.with_floor(f_min))
+
+    def _feasible(self, P: np.ndarray, out: tuple, f_min: float) -> np.ndarray:
+        """Only ``_verdict(...).feasible`` (:func:`cableloop_sim.feasibility.feasible`), faster."""
+        return feasible(self._loads(P, out), self.limits.with_floor(f_min))
+
+    def _package(self, P: np.ndarray, out: tuple, single: bool, f_min: float) -> Forces:
         """Results of ``_statics``/``_dynamics``: (tensions, actuator forces, spring forces or None
-        [, feasible]) -- the optional mask lets redundant families report that no admissible
-        tension distribution exists even where the fallback tensions look fine."""
+        [, distribution found]), judged by the feasibility rule."""
         tensions, actuator_forces, spring_forces = out[:3]
         require_finite(tensions, f"{self.name} cable tensions")
+        verdict = self._verdict(P, out, f_min)
         slack = tensions < f_min - 1e-9 * (1.0 + np.abs(tensions))
-        feasible = ~np.any(slack, axis=1)
-        if len(out) > 3:
-            feasible &= out[3]
         if spring_forces is not None:
-            feasible &= np.all(spring_forces >= 0, axis=1)
             spring_forces = unbatch(spring_forces, single)
         return Forces(unbatch(tensions, single), unbatch(actuator_forces, single), spring_forces,
-                      unbatch(feasible, single), unbatch(slack, single), self.name)
+                      unbatch(verdict.feasible, single), unbatch(slack, single), self.name, verdict)
+
+    # ----------------------------------------------------------------- limits
+    def _make_limits(self) -> Bounds:
+        """The bounds of the feasibility rule from the config: tension window, actuator force,
+        and, where the family has them, slider ``travel`` and spring ``stroke`` (defaults: what
+        the geometry needs over the whole footprint, see :meth:`_default_travel`)."""
+        cfg = self.config
+        lo, hi = float(cfg["min_tension"]), float(cfg["max_tension"])  # lo <= hi: checked on load
+        q0, d0, _ = self._ik(self.home[None])
+        travel = stroke = None
+        if self._has_key("travel"):
+            travel = self._motion_range("travel", self.actuator_names, q0[0], self._default_travel, "position")
+        if self._has_key("stroke") and self.spring_names:
+            stroke = self._motion_range("stroke", self.spring_names, d0[0], self._default_stroke, "deformation")
+        return Bounds(lo, hi, float(cfg["max_actuator_force"]), travel, stroke, tuple(self.cable_names),
+                      tuple(self.actuator_names), tuple(self.spring_names))
+
+    def _has_key(self, key: str) -> bool:
+        return any(key in values for values in self.config.sections.values())
+
+    def _motion_range(self, key: str, names: list[str], home: np.ndarray, default, what: str) -> np.ndarray:
+        cfg = self.config
+        section = next(sec for sec, values in cfg.sections.items() if key in values)
+        value = cfg[key]
+        if value is None:
+            return np.asarray(default(), dtype=float).reshape(len(names), 2)
+        arr = np.asarray(value, dtype=float)
+        where = f"{cfg.source}: '{section}.{key}'"
+        if arr.shape == (2,):
+            arr = np.tile(arr, (len(names), 1))
+        elif arr.shape != (len(names), 2):
+            raise ConfigError(f"{where} must be one [low, high] range or {len(names)} of them "
+                              f"({', '.join(names)}), got {value!r}")
+        for name, (a, b), h in zip(names, arr, home):
+            if not a - 1e-12 <= h <= b + 1e-12:
+                raise ConfigError(f"{where}: [{a:g}, {b:g}] m does not contain the {what} of {name} at the home "
+                                  f"pose ({h:.6g} m)")
+        return arr
+
+    def _footprint_samples(self, n: int | None = None) -> np.ndarray:
+        """Poses covering the footprint for the default ranges: a grid, and the pulleys approached
+        to 0.1 %."""
+        lo, hi = self.footprint.lower, self.footprint.upper
+        n = n or (41 if self.dof == 2 else 17)
+        axes = [np.linspace(l, h, n) for l, h in zip(lo, hi)]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dof)
+        grid = np.concatenate([grid, self.home + 0.999 * (self.footprint.vertices - self.home)])
+        return grid[self.footprint.contains(grid)]
+
+    def _sampled_range(self, values: np.ndarray) -> np.ndarray:
+        """[min, max] per column of samples, widened by 2 % of the span at both ends (the
+        extremes may fall between samples), (n, 2)."""
+        lo, hi = values.min(axis=0), values.max(axis=0)
+        pad = 0.02 * (hi - lo) + 1e-9 * self.footprint.scale
+        return np.stack([lo - pad, hi + pad], axis=1)
+
+    def _default_travel(self) -> np.ndarray:
+        """Default slider travel: the range of q over the footprint (sampled, widened 2 %), so that
+        it removes no pose of the footprint; families with an exact range override it."""
+        return self._sampled_range(self._ik(self._footprint_samples())[0])
+
+    def _default_stroke(self) -> np.ndarray:
+        """Default spring stroke: the range of delta over the footprint (as :meth:`_default_travel`)."""
+        return self._sampled_range(self._ik(self._footprint_samples())[1])
 
     # ----------------------------------------------------------------- public API
     def inverse_kinematics(self, p: Any) -> Kinematics:
@@ -251,23 +342,28 @@ class Mechanism:
         P, single = self._poses(p)
         return unbatch(self._spring_jacobian(P), single)
 
-    def statics(self, p: Any, f_ext: Any = None, f_min: float = 0.0) -> Forces:
+    def statics(self, p: Any, f_ext: Any = None, f_min: float | None = None) -> Forces:
         """Cable tensions, actuator and spring forces holding pose p against f_ext.
 
-        ``feasible`` is False where a tension falls below ``f_min`` (the cable would go slack) or a
-        spring would have to push; ``slack`` names the cables (by position in ``cable_names``).
+        ``feasible`` is the feasibility rule (:mod:`cableloop_sim.feasibility`): every tension in
+        [f_min, max_tension], every actuator force within +-max_actuator_force, every spring
+        within its stroke and slider within its travel; ``verdict`` says which limit binds and
+        :meth:`Forces.reason` puts it in words. ``f_min`` defaults to the config's
+        ``min_tension`` (for the redundant mechanisms it is also the floor of the tension
+        distribution); ``slack`` marks the cables below it (by position in ``cable_names``).
         """
         P, single = self._poses(p)
-        f_min = finite_scalar(f_min, "f_min")
-        return self._package(self._statics(P, self._forces(f_ext, P.shape[0])), single, f_min)
+        floor = self._floor(f_min)
+        return self._package(P, self._statics(P, self._forces(f_ext, P.shape[0]), floor), single, floor)
 
-    def dynamics(self, p: Any, v: Any, a: Any, f_ext: Any = None, f_min: float = 0.0) -> Forces:
-        """Tensions and actuator forces along a trajectory (p, p_dot, p_ddot) (Eqs. 6.13-6.14)."""
+    def dynamics(self, p: Any, v: Any, a: Any, f_ext: Any = None, f_min: float | None = None) -> Forces:
+        """Tensions and actuator forces along a trajectory (p, p_dot, p_ddot) (Eqs. 6.13-6.14),
+        judged by the feasibility rule as :meth:`statics` (actuator forces include inertia)."""
         P, single = self._poses(p)
         V = broadcast_rows(v, P.shape[0], self.dof, "v")
         A = broadcast_rows(a, P.shape[0], self.dof, "a")
-        f_min = finite_scalar(f_min, "f_min")
-        return self._package(self._dynamics(P, V, A, self._forces(f_ext, P.shape[0])), single, f_min)
+        floor = self._floor(f_min)
+        return self._package(P, self._dynamics(P, V, A, self._forces(f_ext, P.shape[0]), floor), single, floor)
 
     def force_set(self, p: Any, f_min: float = 0.0, f_max: float | None = None, **options: Any) -> Zonotopes:
         """The zonotopes of cable forces available at p (the thesis's sets A, B, C, D);
@@ -295,18 +391,30 @@ class Mechanism:
         r = self.force_set(p, f_min, f_max, **options).inradius()
         return float(r[0]) if single else r
 
-    def in_workspace(self, p: Any, f_ext_box: Any = None, f_min: float = 0.0) -> np.ndarray | bool:
-        """Static workspace membership: every tension >= f_min for zero external force, or for
-        every corner of the box ``|f_ext_j| <= f_ext_box_j`` (tensions are affine in the force,
-        so the corners suffice, App. A). Poses outside the footprint are simply not in it."""
+    def in_workspace(self, p: Any, f_ext_box: Any = None, f_min: float | None = None) -> np.ndarray | bool:
+        """Static workspace membership by the feasibility rule (:meth:`feasibility`): feasible for
+        zero external force, or for every corner of the box ``|f_ext_j| <= f_ext_box_j`` (the
+        statics are affine in the force, so the corners suffice, App. A). ``f_min`` defaults to
+        the config's ``min_tension``. Poses outside the footprint are simply not in it."""
         P, single = as_batch(p, self.dof, "p")
-        f_min = finite_scalar(f_min, "f_min", minimum=0.0)
+        floor = self._floor(f_min)
         corners = self.box_corners(f_ext_box)
         inside = self.footprint.contains(P)
         out = np.zeros(P.shape[0], dtype=bool)
         if np.any(inside):
-            out[inside] = self._in_workspace(P[inside], corners, f_min)
+            out[inside] = self._in_workspace(P[inside], corners, floor)
         return bool(out[0]) if single else out
+
+    def feasibility(self, p: Any, f_ext_box: Any = None, f_min: float | None = None) -> Verdict:
+        """The feasibility rule's verdict at poses p (all inside the footprint) over the corners of
+        the force box (each limit at its worst corner): which limit binds, for which cable,
+        actuator or spring, by how much (``Verdict.reason(i)``)."""
+        P, _ = self._poses(p)
+        return self._box_verdict(P, self.box_corners(f_ext_box), self._floor(f_min))
+
+    def _box_verdict(self, P: np.ndarray, corners: np.ndarray, floor: float) -> Verdict:
+        n = P.shape[0]
+        return all_of([self._verdict(P, self._statics(P, self._forces(c, n), floor), floor) for c in corners])
 
     def box_corners(self, f_ext_box: Any) -> np.ndarray:
         """The corners of an external-force box (scalar, (dof,) half-widths or (2, dof) corners), unique."""
@@ -329,13 +437,12 @@ class Mechanism:
         return np.unique(grid, axis=0)  # a single force (lo = hi) is one corner, not 2^dof
 
     def _in_workspace(self, P: np.ndarray, corners: np.ndarray, f_min: float) -> np.ndarray:
-        """Default: -f_ext (plus weight) inside the cable force set at every corner."""
-        Z = self.force_set(P, f_min, self._workspace_f_max())
-        F = corners[None, :, :] + self.end_effector_mass * self.gravity_vector
-        return np.all(Z.contains(-np.broadcast_to(F, (P.shape[0],) + corners.shape)), axis=1)
-
-    def _workspace_f_max(self) -> float | None:
-        return None
+        """The rule at every corner of the force box (poses inside the footprint)."""
+        n = P.shape[0]
+        ok = np.ones(n, dtype=bool)
+        for c in corners:
+            ok &= self._feasible(P, self._statics(P, self._forces(c, n), f_min), f_min)
+        return ok
 
     def natural_frequencies(self, p: Any, include_inertia: bool = True) -> Modes:
         """Squared angular frequencies and mode directions of small oscillations about p, with the

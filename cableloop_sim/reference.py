@@ -41,7 +41,7 @@ class GoalResult:
     goal: np.ndarray
     message: str
     clamped: bool = False
-    rejection: Rejection | None = None
+    rejection: Rejection | None = None  # why the goal itself could not be followed (also when clamped)
 
 
 class ReferenceGenerator:
@@ -72,21 +72,19 @@ class ReferenceGenerator:
         """Plan a move to ``goal`` from the present reference state; keep the old one if rejected."""
         goal = as_batch(goal, self.mech.dof, "goal")[0][0]
         plan = plan_move(self.mech, self.p, self.v, self.a, goal, self.limits, t0=t, f_ext=self.payload)
-        clamped = False
         if isinstance(plan, Rejection) and self.out_of_workspace == "clamp":
             target = clamp_goal(self.mech, self.p, goal, self.payload, self.limits.f_min)
             plan2 = plan_move(self.mech, self.p, self.v, self.a, target, self.limits, t0=t, f_ext=self.payload)
             if isinstance(plan2, Move):
-                reason = plan.message
-                plan, clamped = plan2, True
-                self._start(plan)
-                return GoalResult(True, target, f"goal clamped to {_fmt(target)} ({reason})", True, None)
+                self._start(plan2)
+                return GoalResult(True, target, f"goal {_fmt(goal)} clamped to {_fmt(target)}, the nearest feasible "
+                                  f"point along the path ({plan.message})", True, plan)
         if isinstance(plan, Rejection):
             now = "holding" if self.mode == "hold" else "continuing the present motion"
             return GoalResult(False, goal, f"goal {_fmt(goal)} rejected: {plan.message}; {now} "
                               f"(last valid goal {_fmt(self.last_valid_goal)})", False, plan)
         self._start(plan)
-        return GoalResult(True, goal, f"following goal {_fmt(goal)} (arrives in {plan.duration:.3g} s)", clamped)
+        return GoalResult(True, goal, f"following goal {_fmt(goal)} (arrives in {plan.duration:.3g} s)")
 
     def _start(self, plan: Move) -> None:
         self.move = plan
@@ -132,16 +130,12 @@ class ReferenceGenerator:
         m = self.mech
         P, V, A = self.p[None], self.v[None], self.a[None]
         q, delta, lengths = m._ik(P)
-        out = m._dynamics(P, V, A, m._forces(self.payload, 1))
+        out = m._dynamics(P, V, A, m._forces(self.payload, 1), self.limits.f_min)
         tensions, f_m, f_s = out[0][0], out[1][0], out[2]
         if not (np.all(np.isfinite(tensions)) and np.all(np.isfinite(q))):
             from .errors import SolverError
             raise SolverError(f"the model is not finite at the reference {_fmt(self.p)}")
-        feasible = bool(np.all(tensions >= self.limits.f_min - 1e-9 * (1 + np.abs(tensions))))
-        if f_s is not None:
-            feasible &= bool(np.all(f_s >= 0))
-        if len(out) > 3:
-            feasible &= bool(out[3][0])
+        feasible = bool(m._feasible(P, out, self.limits.f_min)[0])  # the feasibility rule
         qdot = m._jacobian(P)[0] @ self.v
         empty = np.zeros(0)
         return Setpoint(t, self.p.copy(), self.v.copy(), self.a.copy(), q[0], qdot, f_m, lengths[0], tensions,

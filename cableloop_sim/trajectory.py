@@ -2,8 +2,10 @@
 
 * :func:`plan_move`: a quintic from the present state (p, v, a) to a goal at rest, with the shortest
   duration (on a geometric grid refined by bisection) that keeps the speed and acceleration within
-  their limits, every pose of the path inside the static workspace for the expected payload, and
-  every cable tension of ``mech.dynamics`` along it at or above ``f_min`` (no cable asked to push).
+  their limits, the goal feasible statically for the expected payload, and every sample of the path
+  feasible for ``mech.dynamics`` (ch. 6), both by the one feasibility rule
+  (:mod:`cableloop_sim.feasibility`: tensions in [f_min, max_tension], actuator forces, stroke,
+  travel).
 * :class:`VelocityTeleop`: integrates a commanded velocity with an acceleration limit, brakes in
   time before the workspace boundary, and stops when commands stop arriving.
 """
@@ -14,6 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._arrays import as_batch, finite_scalar
+from .errors import CableloopError
+from .feasibility import Verdict, Violation
 from .mechanism import Mechanism
 
 
@@ -79,27 +83,40 @@ def quintic(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, goal: np.ndarray, T:
 
 @dataclass(frozen=True)
 class Rejection:
-    """Why a goal cannot be followed: a message, the first bad pose and the cables that go slack."""
+    """Why a goal cannot be followed: a message, the first bad pose, the cables that go slack and
+    every limit of the feasibility rule broken there (``violations``; ``limit`` names the first)."""
 
     message: str
     where: np.ndarray | None = None
     slack_cables: tuple[str, ...] = ()
+    violations: tuple[Violation, ...] = ()
+
+    @property
+    def limit(self) -> str:
+        """The first limit broken ('footprint' outside it, '' if none)."""
+        if self.violations:
+            return self.violations[0].kind
+        return "footprint" if self.where is not None else ""
 
 
 def explain(mech: Mechanism, p: np.ndarray, f_ext: np.ndarray | None, f_min: float) -> Rejection:
-    """Which constraint a pose violates, in words (footprint, or the slack cables and tensions)."""
+    """Which limits a pose breaks statically, in words (the footprint, or the feasibility rule)."""
     if not mech.footprint.contains(p[None])[0]:
         lo, hi = mech.footprint.lower, mech.footprint.upper
         return Rejection(f"{_fmt(p)} is outside the footprint of {mech.name} (bounds {_fmt(lo)} to {_fmt(hi)})", p)
-    st = mech.statics(p, f_ext, f_min=f_min)
-    slack = tuple(n for n, s in zip(mech.cable_names, np.atleast_1d(st.slack)) if s)
-    if slack:
-        t = dict(zip(mech.cable_names, st.tensions))
-        detail = ", ".join(f"{n} ({t[n]:.3g} N)" for n in slack)
-        return Rejection(f"at {_fmt(p)} cable {detail} would go slack (below {f_min:g} N)", p, slack)
-    if mech.spring_names and np.any(st.spring_forces < 0):
-        return Rejection(f"at {_fmt(p)} a spring would have to push", p)
-    return Rejection(f"{_fmt(p)} is in the workspace", None)
+    try:
+        verdict = mech.feasibility(p, None if f_ext is None else np.stack([f_ext, f_ext]), f_min)
+    except CableloopError as exc:  # e.g. out of reach of a loop (ch. 2)
+        return Rejection(f"at {_fmt(p)}: {exc}", p)
+    return _rejection(mech, p, verdict, "")
+
+
+def _rejection(mech: Mechanism, p: np.ndarray, verdict: Verdict, when: str, i: int = 0) -> Rejection:
+    found = tuple(verdict.violations(i))
+    if not found:
+        return Rejection(f"{_fmt(p)} is in the workspace", None)
+    slack = tuple(v.name for v in found if v.kind == "min_tension")
+    return Rejection(f"at {_fmt(p)}{when} {'; '.join(v.message() for v in found)}", p, slack, found)
 
 
 def _fmt(p: np.ndarray) -> str:
@@ -121,19 +138,20 @@ class Limits:
         self.f_min = finite_scalar(self.f_min, "f_min", minimum=0.0)
 
 
+def _path_verdict(mech: Mechanism, P: np.ndarray, V: np.ndarray, A: np.ndarray, f_ext: np.ndarray | None,
+                  limits: Limits) -> Verdict:
+    """The feasibility rule on the dynamics (ch. 6) of every sample (inside the footprint) of the
+    motion with the payload (the goal itself is checked statically by the caller). Calls the
+    family's batch hook directly: the samples are already validated, and this runs on every goal."""
+    out = mech._dynamics(P, V, A, mech._forces(f_ext, P.shape[0]), limits.f_min)
+    return mech._verdict(P, out, limits.f_min)
+
+
 def _path_ok(mech: Mechanism, P: np.ndarray, V: np.ndarray, A: np.ndarray, f_ext: np.ndarray | None,
              limits: Limits) -> np.ndarray:
-    """Per sample (inside the footprint): every cable taut, and no spring pushing, along the motion
-    with the payload (the goal itself is checked statically by the caller). Calls the family's
-    batch hook directly: the samples are already validated, and this runs on every goal."""
-    out = mech._dynamics(P, V, A, mech._forces(f_ext, P.shape[0]))
-    t, f_s = out[0], out[2]
-    ok = np.all(t >= limits.f_min - 1e-9 * (1.0 + np.abs(t)), axis=1)
-    if f_s is not None:
-        ok &= np.all(f_s >= 0, axis=1)
-    if len(out) > 3:
-        ok &= out[3]
-    return ok
+    """Per sample: feasible along the motion (as :func:`_path_verdict`, without its details)."""
+    out = mech._dynamics(P, V, A, mech._forces(f_ext, P.shape[0]), limits.f_min)
+    return mech._feasible(P, out, limits.f_min)
 
 
 def plan_move(mech: Mechanism, p0, v0, a0, goal, limits: Limits, t0: float = 0.0,
@@ -209,14 +227,15 @@ def _braking(mech, p0, v0, a0, limits: Limits, f) -> tuple[float, np.ndarray] | 
 
 
 def _why_not(mech, p0, v0, a0, goal, limits: Limits, f) -> Rejection:
-    """The first pose that fails on the slowest candidate path (a real pose, not an overshoot)."""
+    """The first sample that fails on the slowest candidate path (a real pose, not an overshoot),
+    with the limits it breaks there while moving."""
     T = 8 * _lower_bound(p0, v0, a0, goal, limits)
     tau = np.linspace(0.0, 1.0, limits.samples)
     bad = _first_bad(mech, p0, v0, a0, goal, T, tau, f, limits)
     if bad is None:
         return Rejection(f"no path to {_fmt(goal)} within the speed and acceleration limits")
-    why = explain(mech, bad, f, limits.f_min)
-    return Rejection(f"no admissible path to {_fmt(goal)}: {why.message}", bad, why.slack_cables)
+    p, why = bad
+    return Rejection(f"no admissible path to {_fmt(goal)}: {why.message}", p, why.slack_cables, why.violations)
 
 
 def _first_admissible(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits, chunk: int = 12) -> int | None:
@@ -291,17 +310,24 @@ def _samples(p0, v0, a0, goal, T, tau):
     return move.sample(tau * T)
 
 
-def _first_bad(mech, p0, v0, a0, goal, T, tau, f, limits) -> np.ndarray | None:
+def _first_bad(mech, p0, v0, a0, goal, T, tau, f, limits) -> tuple[np.ndarray, Rejection] | None:
+    """The first sample of the path that is not feasible, and why (None if all are)."""
     P, V, A = _samples(p0, v0, a0, goal, T, tau)
     inside = mech.footprint.contains(P)
     if not np.all(inside):
-        return P[int(np.argmin(inside))]
-    ok = _path_ok(mech, P, V, A, f, limits)
-    return None if np.all(ok) else P[int(np.argmin(ok))]
+        p = P[int(np.argmin(inside))]
+        return p, explain(mech, p, f, limits.f_min)
+    verdict = _path_verdict(mech, P, V, A, f, limits)
+    if np.all(verdict.feasible):
+        return None
+    i = int(np.argmin(verdict.feasible))
+    moving = float(np.linalg.norm(V[i])) > 0 or float(np.linalg.norm(A[i])) > 0
+    return P[i], _rejection(mech, P[i], verdict, " (while moving)" if moving else "", i)
 
 
-def clamp_goal(mech: Mechanism, start, goal, f_ext=None, f_min: float = 0.0) -> np.ndarray:
-    """The last pose of the segment start -> goal still in the static workspace (for 'clamp' mode)."""
+def clamp_goal(mech: Mechanism, start, goal, f_ext=None, f_min: float | None = None) -> np.ndarray:
+    """The last pose of the segment start -> goal still in the static workspace, i.e. feasible by
+    the rule for the payload (the nearest feasible point along the path, for 'clamp' mode)."""
     from .analysis.workspace import boundary_along
     start, goal = (as_batch(x, mech.dof, n)[0][0] for x, n in ((start, "start"), (goal, "goal")))
     d = goal - start

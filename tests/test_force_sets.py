@@ -97,15 +97,18 @@ def test_force_set_contains_exactly_the_sustainable_forces(rng):
     assert 0 < inside.sum() < len(p)
 
 
-def test_spool_statics_is_the_minimum_norm_feasible_distribution(rng):
+@pytest.mark.parametrize("method, t_m", [("minimum_norm", 0.0), ("reference", 10.5)])
+def test_spool_statics_is_the_bounded_least_distance_distribution(rng, method, t_m):
+    """minimum_norm: min |t|^2; reference (the default): min |t - t_m|^2, t_m the window's middle;
+    both with S t + f = 0 and 1 <= t <= 20, against scipy's trust-constr."""
     from scipy.optimize import Bounds, LinearConstraint, minimize
-    mech = load_mechanism("planar_four_spool")
+    mech = load_mechanism("planar_four_spool", tension_distribution=method)
     for p in random_poses(mech, 8, rng):
         f = rng.normal(scale=5.0, size=2)
         t = mech.statics(p, f).tensions
         S = (mech.anchors - p) / np.linalg.norm(mech.anchors - p, axis=1)[:, None]
-        res = minimize(lambda x: x @ x, np.full(4, 5.0), jac=lambda x: 2 * x, hess=lambda x: 2 * np.eye(4),
-                       method="trust-constr", bounds=Bounds(1.0, 20.0),
+        res = minimize(lambda x: (x - t_m) @ (x - t_m), np.full(4, 5.0), jac=lambda x: 2 * (x - t_m),
+                       hess=lambda x: 2 * np.eye(4), method="trust-constr", bounds=Bounds(1.0, 20.0),
                        constraints=[LinearConstraint(S.T, -f, -f)], options={"gtol": 1e-12, "xtol": 1e-12, "maxiter": 5000})
         assert res.constr_violation < 1e-8
         np.testing.assert_allclose(t, res.x, atol=1e-5)

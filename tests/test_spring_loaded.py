@@ -14,6 +14,7 @@ SQ2 = np.sqrt(2.0)
 
 def unit_square(name="planar_symmetric", **kw):
     kw.setdefault("preload", 1.0)
+    kw.setdefault("min_tension", 0.0)  # the thesis workspace: f >= 0
     kw.setdefault("stiffness", 0.0)
     return load_mechanism(name, half_side=kw.pop("r", 1.0), **kw)
 
@@ -171,14 +172,14 @@ def eq3_61_lhs(x, y, xb, yb):
 
 def test_eq3_61_k0_whole_footprint_is_workspace(rng):
     for xb, yb in ((1.0, 1.0), (1.0, 1.3), (0.25, 0.2)):
-        mech = load_mechanism("planar_symmetric", half_width=xb, half_height=yb, preload=1.0, stiffness=0.0)
+        mech = load_mechanism("planar_symmetric", half_width=xb, half_height=yb, preload=1.0, stiffness=0.0, min_tension=0.0)
         ax = np.linspace(-1, 1, 81)[1:-1]
         grid = np.stack(np.meshgrid(ax * xb, ax * yb), axis=-1).reshape(-1, 2)
         assert mech.statics(grid).tensions.min() > 0
         assert np.all(mech.in_workspace(grid))
         assert np.all(eq3_61_lhs(grid[:, 0], grid[:, 1], xb, yb) <= 1e-12)
     # and (3.61) has the sign of f_b1 everywhere once a force moves the boundary inside
-    mech = load_mechanism("planar_symmetric", half_width=1.0, half_height=1.3, preload=1.0, stiffness=0.0)
+    mech = load_mechanism("planar_symmetric", half_width=1.0, half_height=1.3, preload=1.0, stiffness=0.0, min_tension=0.0)
     p = random_poses(mech, 2000, rng)
     fb1 = mech.statics(p).tensions[:, 1]
     lhs = eq3_61_lhs(p[:, 0], p[:, 1], 1.0, 1.3)
@@ -251,7 +252,7 @@ def test_workspace_corner_check_equals_the_force_set_containment(rng):
 # ----------------------------------------------------------------------------- chapter 4
 def test_spatial_centre_all_tensions_fo_over_4():
     for a, fo in ((1.0, 1.0), (0.3, 40.0)):
-        mech = load_mechanism("spatial_symmetric", circumradius=a, preload=fo, stiffness=0.0)
+        mech = load_mechanism("spatial_symmetric", circumradius=a, preload=fo, stiffness=0.0, min_tension=0.0)
         np.testing.assert_allclose(mech.statics([0, 0, 0]).tensions, fo / 4, rtol=1e-12)
 
 
@@ -271,7 +272,7 @@ def test_eq4_20_det_Mb_positive_inside(rng):
 
 @pytest.mark.parametrize("a", [1.0, 0.3])
 def test_eq4_23_axis_boundary_at_minus_a_over_sqrt3(a):
-    mech = load_mechanism("spatial_symmetric", circumradius=a, preload=1.0, stiffness=0.0)
+    mech = load_mechanism("spatial_symmetric", circumradius=a, preload=1.0, stiffness=0.0, min_tension=0.0)
     assert boundary_along(mech, [-1.0, 0.0, 0.0]) == pytest.approx(-cf.eq4_23_x_lim(a), abs=1e-9)
     # along the face normals the boundary is the face itself (insphere radius a/sqrt3)
     assert boundary_along(mech, [1.0, 1.0, 1.0]) == pytest.approx(a / np.sqrt(3), abs=1e-9)
@@ -280,7 +281,7 @@ def test_eq4_23_axis_boundary_at_minus_a_over_sqrt3(a):
 @pytest.mark.parametrize("x_lim", [-0.65, -0.75, -0.85])  # q_s(x) is monotone on (-0.8806, -a/sqrt3)
 def test_eq4_32_stiffness_moves_the_axis_boundary(x_lim):
     q_s = cf.eq4_32_qs(x_lim)
-    mech = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=q_s)
+    mech = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=q_s, min_tension=0.0)
     assert boundary_along(mech, [-1.0, 0.0, 0.0]) == pytest.approx(-x_lim, abs=1e-8)
 
 
@@ -296,7 +297,7 @@ def test_eq4_32_whole_axis_below_the_threshold():
 
 @pytest.mark.parametrize("q_f", [0.05, 0.1, 0.2, 0.3])
 def test_eq4_39_force_box_moves_the_axis_boundary(q_f):
-    mech = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=0.0)
+    mech = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=0.0, min_tension=0.0)
     x_lim = cf.eq4_39_x_lim(q_f)
     assert cf.eq4_39_qf(x_lim) == pytest.approx(q_f, abs=1e-12)
     assert boundary_along(mech, [-1.0, 0.0, 0.0], f_ext_box=q_f) == pytest.approx(-x_lim, abs=1e-8)
@@ -305,11 +306,11 @@ def test_eq4_39_force_box_moves_the_axis_boundary(q_f):
 @pytest.mark.parametrize("x_lim, q_f", [(-0.5, 0.1), (-0.4, 0.2), (-0.3, 0.1)])
 def test_eq4_45_force_and_stiffness_axis_boundary(x_lim, q_f):
     q_s = cf.eq4_45_qs(x_lim, q_f)
-    mech = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=q_s)
+    mech = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=q_s, min_tension=0.0)
     assert boundary_along(mech, [-1.0, 0.0, 0.0], f_ext_box=q_f) == pytest.approx(-x_lim, abs=1e-8)
 
 
 def test_eq4_36_centre_force_window():
-    mech = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=0.0)
+    mech = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=0.0, min_tension=0.0)
     assert mech.in_workspace([0, 0, 0], f_ext_box=0.5 - 1e-9)
     assert not mech.in_workspace([0, 0, 0], f_ext_box=0.5 + 1e-6)

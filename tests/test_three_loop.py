@@ -349,10 +349,11 @@ def test_2_15_virtual_work_of_slider_and_external_forces(mech, rng):
     assert power == pytest.approx(np.zeros(50), abs=1e-9)
 
 
-def test_statics_is_the_bounded_minimum_norm_tension_distribution(mech, rng):
+def test_statics_is_the_bounded_minimum_norm_tension_distribution(rng):
     # Three loops, two DOF: the tensions are t_p + lambda n with n = (D23, -D13, D12) the null
     # vector of J_x^T, and |t|^2 = |t_p|^2 + lambda^2 |n|^2: the optimum clips lambda = 0 into
     # the interval the bounds [min_tension, max_tension] allow.
+    mech = load_mechanism("planar_three_loop", tension_distribution="minimum_norm")
     P = random_poses(mech, 80, rng, shrink=0.9)
     F = rng.normal(scale=10.0, size=P.shape)
     t = mech.statics(P, F).tensions
@@ -383,7 +384,10 @@ def test_statics_batch_equals_per_pose(mech, rng):
         assert bool(one.feasible) == bool(batch.feasible[k])
 
 
-def test_statics_flags_slack_where_the_pose_is_not_force_closed(mech, rng):
+@pytest.mark.parametrize("method", ["reference", "minimum_norm"])
+def test_statics_flags_slack_where_the_pose_is_not_force_closed(rng, method):
+    # sliders strong enough that only the tension window binds (compared with the null vector)
+    mech = load_mechanism("planar_three_loop", max_actuator_force=1e6, tension_distribution=method)
     P = poses_with_both_classes(mech, rng, 1500)
     closed = mech.force_closure(P)
     f_min, f_max = mech.config["min_tension"], mech.config["max_tension"]
@@ -477,7 +481,7 @@ def test_sec_2_8_force_closure_is_the_origin_inside_the_triangle_of_pulls(mech, 
     closed = mech.force_closure(P)
     assert inside.sum() > 100 and (~inside).sum() > 10
     assert np.array_equal(closed, inside)
-    assert np.array_equal(mech.in_workspace(P), closed)
+    assert np.array_equal(mech.in_workspace(P, f_min=0.0), closed)  # unloaded, a zero floor: closure
     # the sign patterns of (2.20), which has the same signs as (2.10)-(2.12)
     E = np.sign(mech.closure_boundary(P))
     pattern = np.all(E == [1, -1, 1], axis=1) | np.all(E == [-1, 1, -1], axis=1)
@@ -501,7 +505,11 @@ def test_sec_2_8_stacked_pulleys_of_the_thesis_example_close_the_whole_triangle(
     assert not np.any(thesis.force_closure(edge))
 
 
-def test_workspace_with_a_force_box_matches_linear_programming(mech, rng):
+@pytest.mark.parametrize("method", ["reference", "minimum_norm"])
+def test_workspace_with_a_force_box_matches_linear_programming(rng, method):
+    """Both QP distributions find tensions wherever some exist: the workspace is the LP's
+    (sliders strong enough that only the tension window binds)."""
+    mech = load_mechanism("planar_three_loop", max_actuator_force=1e6, tension_distribution=method)
     P = random_poses(mech, 60, rng, shrink=1.0)
     box, f_min = np.array([40.0, 20.0]), 0.5
     got = mech.in_workspace(P, f_ext_box=box, f_min=f_min)

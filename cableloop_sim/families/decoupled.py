@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from .._arrays import as_batch, finite_scalar, unbatch
-from ..config import Field, nonnegative, positive
+from ..config import Field, motion_range, nonnegative, positive
 from ..errors import ConfigError, InputError
 from ..geometry import Footprint
 from ..mechanism import Mechanism, Modes
@@ -98,6 +98,10 @@ DECOUPLED_SCHEMA = {
     "masses": {
         "slider_mass": nonnegative("m_s, mass of each slider S_i, kg"),
         "connector_mass": nonnegative("m_c, mass of each connector C_i, kg"),
+    },
+    "actuators": {
+        "travel": motion_range("travel of the actuators A1 (x) and A2 (y), [low, high] of d_1 = x, d_2 = y "
+                               "(7.5/7.6), m; default: the sliders' edges, [-s_x, s_x] and [-s_y, s_y]"),
     },
 }
 
@@ -350,19 +354,23 @@ class DecoupledSlider(Mechanism):
     def _axis_forces(self, A: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, None]:
         tx, fx = self.axes[0].rigid(A[:, 0], F[:, 0])
         ty, fy = self.axes[1].rigid(A[:, 1], F[:, 1])
-        return np.concatenate([tx, ty], axis=1), np.stack([fx, fy], axis=1), None
+        return np.concatenate([tx, ty], axis=1), np.stack([fx, fy], axis=1), None, None, None
 
-    def _statics(self, P, F):
+    def _default_travel(self) -> np.ndarray:
+        """d = p (7.5/7.6): the footprint itself."""
+        return np.stack([self.footprint.lower, self.footprint.upper], axis=1)
+
+    def _statics(self, P, F, floor=None):
         """f_a = -f_e (7.13); assist f_1p = f_o2 - f_ey/4, f_2p = f_o2 + f_ey/4 (7.17/7.18/7.26);
         drive f_o1 + (k/l_1j) dl_1j with dl from (7.30); x mirrored (module docstring)."""
-        return self._axis_forces(np.zeros_like(P), F)
+        return self._axis_forces(np.zeros_like(P), F)[:4] + ((P, None),)  # d = p (7.5/7.6)
 
-    def _dynamics(self, P, V, A, F):
+    def _dynamics(self, P, V, A, F, floor=None):
         """Rigid model (7.40)-(7.60): f_a = M p_ddot - f_e (7.58/7.59). Tensions carry the inertial
         loads of every body, distributed round each belt by its constant length (7.20), i.e. the
         stiff-cable limit of the compliant model. Independent of p and v. With gravity on, only
         P's weight enters (as f_ext, base class); the other bodies are taken to move horizontally."""
-        return self._axis_forces(A, F)
+        return self._axis_forces(A, F)[:4] + ((P, None),)
 
     @property
     def rigid_mass(self) -> float:

@@ -3,8 +3,11 @@ pulleys as the spring-loaded mechanisms, so their force capabilities can be comp
 
 Actuator j reels cable j in: q_j = L_j(P_o) - L_j(p), hence J = dq/dp = S^T, and its force is the
 cable tension (plus the winch's own inertia). The mechanism is redundant (4 cables for 2 DOF,
-6 for 3), so statics picks the minimum-norm tensions in [min_tension, max_tension]; the force set
-is the zonotope sum_j [f_min, f_max] s_j (Eqs. 5.12 and 5.16).
+6 for 3): statics and dynamics distribute the tensions in [min_tension, max_tension] by the
+configured ``tension_distribution`` (:mod:`cableloop_sim.tension`; by default the tensions
+closest to the reference t_m, the middle of the window, so that the unloaded robot carries a
+preload as the spring-loaded ones do); the force set is the zonotope sum_j [f_min, f_max] s_j
+(Eqs. 5.12 and 5.16), whatever the distribution.
 """
 from __future__ import annotations
 
@@ -12,11 +15,11 @@ import numpy as np
 
 from ..geometry import Spans
 from ..mechanism import Mechanism
-from ..tension import distribute
 from .layouts import OctahedronLayout, RectangleLayout, cable_names
+from .redundant import DISTRIBUTION_SCHEMA, Redundant
 
 
-class CableSpool(Mechanism):
+class CableSpool(Redundant, Mechanism):
     """Winch-driven cables to fixed pulleys; subclasses fix the layout."""
 
     def _setup(self) -> None:
@@ -28,6 +31,7 @@ class CableSpool(Mechanism):
         self._L0 = Spans.from_points(self.anchors, self.home[None]).length[0]
         self.min_tension = float(self.config["min_tension"])
         self.max_tension = float(self.config["max_tension"])
+        self._setup_distribution()
 
     def _ik(self, P):
         sp = Spans.from_points(self.anchors, P)
@@ -36,17 +40,16 @@ class CableSpool(Mechanism):
     def _jacobian(self, P):
         return Spans.from_points(self.anchors, P).unit  # (N, m, d): row j is s_j^T
 
-    def _distribute(self, P: np.ndarray, F: np.ndarray):
-        """Minimum-norm tensions with S t = -F inside the cable window (else unbounded, infeasible)."""
-        S = Spans.from_points(self.anchors, P).unit.transpose(0, 2, 1)
-        return distribute(S, -F, self.min_tension, self.max_tension)
+    def _structure(self, P: np.ndarray) -> np.ndarray:
+        """W = S (d x m): the cables pull P with S t, and S t + f = 0 (5.12, 5.16)."""
+        return Spans.from_points(self.anchors, P).unit.transpose(0, 2, 1)
 
-    def _statics(self, P, F):
-        d = self._distribute(P, F)
+    def _statics(self, P, F, floor=None):
+        d = self._distribute(self._structure(P), -F, floor)
         return d.tensions, d.tensions.copy(), None, d.feasible
 
-    def _dynamics(self, P, V, A, F):
-        d = self._distribute(P, F - self.end_effector_mass * A)
+    def _dynamics(self, P, V, A, F, floor=None):
+        d = self._distribute(self._structure(P), -(F - self.end_effector_mass * A), floor)
         t = d.tensions
         sp = Spans.from_points(self.anchors, P)
         sv = np.einsum("nkd,nd->nk", sp.unit, V)
@@ -54,24 +57,25 @@ class CableSpool(Mechanism):
         return t, t - self.actuator_mass * Ldd, None, d.feasible  # winch: m_m q_ddot = f_m - t, q_ddot = -L_ddot
 
     def _force_box(self, P, f_min, f_max):
-        S = Spans.from_points(self.anchors, P).unit.transpose(0, 2, 1)
+        S = self._structure(P)
         n, m = P.shape[0], S.shape[2]
         top = self.max_tension if f_max is None else f_max
         return np.zeros((n, self.dof)), S, np.full((n, m), f_min), np.full((n, m), top)
 
-    def _workspace_f_max(self) -> float:
-        return self.max_tension
+    def _pull_stiffness(self, P: np.ndarray) -> np.ndarray:
+        """Axial stiffness EA/L of each cable span (the winch drum's rope is taken as stiff)."""
+        return float(self.config["cable_stiffness"]) / Spans.from_points(self.anchors, P).length
 
 
 class PlanarSpool(RectangleLayout, CableSpool):
     """4 winches on the rectangle A1 A2 B1 B2 (set B, Eq. 5.12)."""
 
     family = "planar_spool"
-    schema = {**RectangleLayout.layout_schema}
+    schema = {**RectangleLayout.layout_schema, **DISTRIBUTION_SCHEMA}
 
 
 class SpatialSpool(OctahedronLayout, CableSpool):
     """6 winches on the octahedron vertices (set D, Eq. 5.16)."""
 
     family = "spatial_spool"
-    schema = {**OctahedronLayout.layout_schema}
+    schema = {**OctahedronLayout.layout_schema, **DISTRIBUTION_SCHEMA}

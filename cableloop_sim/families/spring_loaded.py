@@ -25,7 +25,7 @@ from typing import ClassVar
 import numpy as np
 
 from .. import linalg
-from ..config import Field, nonnegative
+from ..config import Field, motion_range, nonnegative
 from ..geometry import Spans
 from ..mechanism import Mechanism
 from .layouts import OctahedronLayout, RectangleLayout, cable_names, loop_names, split
@@ -34,11 +34,18 @@ SPRING_SCHEMA = {
     "springs": {
         "preload": Field(float, "f_o, spring force at the reference pose P_o (the centre), N", lambda v: v >= 0, ">= 0"),
         "stiffness": Field(float, "k, spring stiffness, N/m (0: constant-force spring; may be negative)"),
+        "stroke": motion_range("stroke of each spring carriage, [low, high] of its deformation delta (0 at "
+                               "P_o), m; default: the range the footprint needs (the pulleys' extremes)"),
     },
     "masses": {
         "carriage_mass": nonnegative("moving mass of a spring carriage and its pulleys, kg"),
     },
 }
+#: Slider travel, for the families whose actuators are sliders (not the spool of Fig. 3.1a).
+TRAVEL_SCHEMA = {"actuators": {
+    "travel": motion_range("travel of each slider, [low, high] of its displacement l_m (0 at P_o), m; "
+                           "default: the range the footprint needs (the pulleys' extremes)"),
+}}
 
 
 def join(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -126,12 +133,30 @@ class SpringLoadedLoops(Mechanism):
         aa, _, ab, _ = self.routing
         return -(aa * fa + ab * fb)
 
-    def _statics(self, P, F):
+    def _default_travel(self) -> np.ndarray:
+        """l_m and delta are (n_b - n_a)/2, (n_a + n_b)/4 (symmetric), -n_a, (n_a + n_b)/2
+        (non-symmetric) or -n_a, n_b (Fig. 3.1a) with n = |PA| - |P_oA|: combinations
+        c_a|PA| + c_b|PB| with |c_a| = |c_b| or one of them zero. Over a convex footprint whose
+        vertices include A and B their extremes are at vertices: |PA| +- |PB| and |PA| are convex
+        (maxima at vertices), and the triangle inequality bounds them below by their values at A
+        or B (|PA| + |PB| >= |AB|, |PB| - |PA| >= -|AB|, |PA| >= 0). So the ranges over the
+        pulleys are exactly those over the footprint."""
+        return self._vertex_range(0)
+
+    def _default_stroke(self) -> np.ndarray:
+        return self._vertex_range(1)
+
+    def _vertex_range(self, which: int) -> np.ndarray:
+        with np.errstate(invalid="ignore", divide="ignore"):  # a span of length 0 at its own pulley
+            x = self._ik(self.footprint.vertices)[which]
+        return np.stack([x.min(axis=0), x.max(axis=0)], axis=1)
+
+    def _statics(self, P, F, floor=None):
         _, Sa, Sb, La, Lb = self._spans(P)
-        _, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
+        lm, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
         f_s = self.spring_force(delta)
         fa, fb = self._cable_forces(Sa, Sb, f_s, F)
-        return join(fa, fb), self._actuator_force(fa, fb), f_s
+        return join(fa, fb), self._actuator_force(fa, fb), f_s, None, (lm, delta)
 
     def _accelerations(self, sp: Spans, V: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(l_m_ddot, delta_ddot): n_ddot = (|v|^2 - (s.v)^2)/L - s.a for every span (6.9/6.10)."""
@@ -140,17 +165,17 @@ class SpringLoadedLoops(Mechanism):
         ndd = (np.einsum("nd,nd->n", V, V)[:, None] - sv**2) / sp.length - sa
         return self._from_spans(ndd[:, 0::2], ndd[:, 1::2])
 
-    def _dynamics(self, P, V, A, F):
+    def _dynamics(self, P, V, A, F, floor=None):
         """M_p p_ddot = S_a f_a + S_b f_b + f_ext (6.12) solved as in (6.13); the slider adds
         M_m l_m_ddot (6.11/6.14) and a carriage of mass m_c adds m_c delta_ddot to its spring."""
         sp, Sa, Sb, La, Lb = self._spans(P)
-        _, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
+        lm, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
         lmdd, deltadd = self._accelerations(sp, V, A)
         f_s = self.spring_force(delta)
         f_loop = f_s + self.carriage_mass * deltadd  # what the pieces must carry round the carriage
         fa, fb = self._cable_forces(Sa, Sb, f_loop, F - self.end_effector_mass * A)
         f_m = self._actuator_force(fa, fb) + self.actuator_mass * lmdd
-        return join(fa, fb), f_m, f_s
+        return join(fa, fb), f_m, f_s, None, (lm, delta)
 
     # -- force capabilities ----------------------------------------------------------
     def _force_box(self, P, f_min, f_max):
@@ -177,15 +202,6 @@ class SpringLoadedLoops(Mechanism):
             hi = np.where(out, lo - 1.0, hi)
         return c, G, lo, hi
 
-    def _in_workspace(self, P, corners, f_min):
-        """Tensions are affine in f_ext, so checking the box corners is exact (App. A)."""
-        n = P.shape[0]
-        ok = np.ones(n, dtype=bool)
-        for corner in corners:
-            t, _, f_s = self._statics(P, self._forces(corner, n))
-            ok &= np.all(t >= f_min, axis=1) & np.all(f_s >= 0, axis=1)
-        return ok
-
 
 SYMMETRIC = (-1.0, 2.0, 1.0, 2.0)  # Eqs. (3.24)/(3.25): 2 delta - l_m = n_a, 2 delta + l_m = n_b
 NON_SYMMETRIC = (-1.0, 0.0, 1.0, 2.0)  # Eqs. (3.2)/(3.3): -l_m = n_a, l_m + 2 delta = n_b
@@ -198,7 +214,7 @@ class PlanarSymmetric(RectangleLayout, SpringLoadedLoops):
 
     family = "planar_spring_loaded_symmetric"
     routing = SYMMETRIC
-    schema = {**RectangleLayout.layout_schema, **SPRING_SCHEMA}
+    schema = {**RectangleLayout.layout_schema, **SPRING_SCHEMA, **TRAVEL_SCHEMA}
 
 
 class SpatialSymmetric(OctahedronLayout, SpringLoadedLoops):
@@ -207,7 +223,7 @@ class SpatialSymmetric(OctahedronLayout, SpringLoadedLoops):
 
     family = "spatial_spring_loaded_symmetric"
     routing = SYMMETRIC
-    schema = {**OctahedronLayout.layout_schema, **SPRING_SCHEMA}
+    schema = {**OctahedronLayout.layout_schema, **SPRING_SCHEMA, **TRAVEL_SCHEMA}
 
 
 class PlanarNonSymmetric(RectangleLayout, SpringLoadedLoops):
@@ -216,7 +232,7 @@ class PlanarNonSymmetric(RectangleLayout, SpringLoadedLoops):
 
     family = "planar_spring_loaded_nonsymmetric"
     routing = NON_SYMMETRIC
-    schema = {**RectangleLayout.layout_schema, **SPRING_SCHEMA}
+    schema = {**RectangleLayout.layout_schema, **SPRING_SCHEMA, **TRAVEL_SCHEMA}
 
 
 class PlanarSpoolSpring(RectangleLayout, SpringLoadedLoops):

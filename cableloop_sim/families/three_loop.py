@@ -26,13 +26,13 @@ import numpy as np
 
 from .. import linalg
 from .._arrays import as_batch, broadcast_rows, finite_scalar, require_finite, unbatch
-from ..config import vector
+from ..config import motion_range, vector
 from ..errors import ConfigError, InputError, SolverError, WorkspaceError
 from ..geometry import Footprint, Spans
 from ..mechanism import Mechanism, unique_rows
-from ..tension import distribute
 from ..zonotope import Zonotopes
 from .layouts import loop_names
+from .redundant import DISTRIBUTION_SCHEMA, Redundant
 
 THREE_LOOP_SCHEMA = {"geometry": {
     "pulleys": vector("fixed pulleys [[A_i1], [A_i2]] of loops i = 1..3, three pairs of [x, y], m", length=3),
@@ -40,7 +40,10 @@ THREE_LOOP_SCHEMA = {"geometry": {
     "guide_directions": vector("s_i, direction of slider i's guide, three [x, y] (normalised on load)", length=3),
     "home": vector("P_o, the home pose [x, y], m (with home_extensions it fixes the loop lengths L_i)", length=2),
     "home_extensions": vector("rho_i0, slider extensions at the home pose, m: L_i by Eq. (2.2) and the IK branch", length=3),
-}}
+}, "actuators": {
+    "travel": motion_range("travel of each slider, [low, high] of its extension rho_i (the joint coordinate of "
+                           "Eq. 2.1, rho_i0 at P_o), m; default: the range the footprint needs, sampled, widened 2 %"),
+}, **DISTRIBUTION_SCHEMA}
 
 PAIRS = ((0, 1), (0, 2), (1, 2))  # the row pairs of Eqs. (2.10), (2.11), (2.12)
 _FK_GRID = 1024  # samples per ellipse for bracketing the intersections
@@ -109,7 +112,7 @@ class LoopEllipses:
     exists: np.ndarray
 
 
-class ThreeLoopSlider(Mechanism):
+class ThreeLoopSlider(Redundant, Mechanism):
     """Planar 3-loop cable-loop slider-driven mechanism, family ``planar_three_loop`` (ch. 2)."""
 
     family = "planar_three_loop"
@@ -177,6 +180,7 @@ class ThreeLoopSlider(Mechanism):
         lo, hi = float(self.config["min_tension"]), float(self.config["max_tension"])
         if lo > hi:
             raise ConfigError(f"{self.config.source}: 'cables.min_tension' ({lo}) must be <= 'cables.max_tension' ({hi})")
+        self._setup_distribution()
 
     def _points(self, key: str, shape: tuple[int, ...]) -> np.ndarray:
         value = self.config[key]
@@ -395,17 +399,25 @@ class ThreeLoopSlider(Mechanism):
         return X, np.where(np.isfinite(resid), resid, np.inf)
 
     # ----------------------------------------------------------------- statics and dynamics (2.13)-(2.16)
-    def _tensions(self, u: np.ndarray, F: np.ndarray):
-        """Minimum-norm t with J_x^T t = F and min_tension <= t <= max_tension, and whether it
-        exists (else the unbounded minimum-norm solution, reported infeasible)."""
-        lo, hi = float(self.config["min_tension"]), float(self.config["max_tension"])
-        return distribute(u.transpose(0, 2, 1), F, np.full(3, lo), np.full(3, hi))
+    def _tensions(self, u: np.ndarray, F: np.ndarray, floor: float | None = None):
+        """t with J_x^T t = F (W t + F = 0 for W = -J_x^T) in [min_tension, max_tension] by the
+        configured distribution, and whether it exists (else the method's unbounded solution,
+        reported infeasible)."""
+        return self._distribute(u.transpose(0, 2, 1), F, floor)
 
-    def _statics(self, P, F):
+    def _structure(self, P: np.ndarray) -> np.ndarray:
+        """W = -J_x^T: loop i pulls P with -t_i u_i (2.19), W t + f_ext = 0."""
+        return -self._pulls(P)[0].transpose(0, 2, 1)
+
+    def _pull_stiffness(self, P: np.ndarray) -> np.ndarray:
+        """EA/L_i: a loop stretches as a whole (its pulleys let the cable slide round them)."""
+        return np.broadcast_to(float(self.config["cable_stiffness"]) / self.loop_lengths, (P.shape[0], 3))
+
+    def _statics(self, P, F, floor=None):
         """J_x^T t = f_ext (2.16 with f_B = -c t): loop tensions t, slider forces f_B = -t c."""
-        _, u, _, c = self._state(P)
-        dist = self._tensions(u, F)
-        return dist.tensions, -c * dist.tensions, None, dist.feasible
+        rho, u, _, c = self._state(P)
+        dist = self._tensions(u, F, floor)
+        return dist.tensions, -c * dist.tensions, None, dist.feasible, (rho, None)
 
     def extension_rates(self, p: Any, v: Any, a: Any) -> tuple[np.ndarray, np.ndarray]:
         """(rho_dot, rho_ddot) along a trajectory (p, p_dot, p_ddot), from (2.2) differentiated
@@ -432,12 +444,12 @@ class ThreeLoopSlider(Mechanism):
             rdd = (curv + _dot(u, A[:, None, :]) + gpp * rd**2) / c
         return rd, rdd
 
-    def _dynamics(self, P, V, A, F):
+    def _dynamics(self, P, V, A, F, floor=None):
         """m_p p_ddot = -J_x^T t + f_ext for P; each slider m_m rho_ddot = f_B + c t."""
-        _, u, _, c = self._state(P)
+        rho, u, _, c = self._state(P)
         _, rdd = self._rates(P, V, A)
-        dist = self._tensions(u, F - self.end_effector_mass * A)
-        return dist.tensions, -c * dist.tensions + self.actuator_mass * rdd, None, dist.feasible
+        dist = self._tensions(u, F - self.end_effector_mass * A, floor)
+        return dist.tensions, -c * dist.tensions + self.actuator_mass * rdd, None, dist.feasible, (rho, None)
 
     # ----------------------------------------------------------------- force sets (2.17)-(2.18)
     def _force_box(self, P, f_min, f_max):
@@ -529,19 +541,23 @@ class ThreeLoopSlider(Mechanism):
     def _reachable(self, P: np.ndarray) -> np.ndarray:
         return np.all(self._reach(self._pulls(P)[1]) >= -1e-12 * self.footprint.scale, axis=1)
 
+    def _default_travel(self) -> np.ndarray:
+        """rho over the reachable part of the footprint, sampled and widened 2 % (base class)."""
+        P = self._footprint_samples()
+        P = P[(self.footprint.margin(P) > 1e-3 * self.footprint.scale) & self._reachable(P)]
+        return self._sampled_range(self._ik(P)[0])
+
     def _in_workspace(self, P, corners, f_min):
-        """Reachable, and: strictly force-closed (no load, f_min = 0), else tensions in
-        [f_min, max_tension] balancing every corner force (plus the weight): exact, since the
-        feasible tensions are a convex set and the box is the hull of its corners."""
+        """The feasibility rule where every loop closes (Eq. 2.3 has a root on the slider's
+        branch; elsewhere the pose is not in the workspace). Unloaded with a zero floor, t = 0
+        would satisfy the rule anywhere, so the floor is read as f_min -> 0+, the thesis's
+        workspace of Sec. 2.8: the rule and strict force closure."""
         ok = self._reachable(P)
-        u, _ = self._pulls(P)
+        if np.any(ok):
+            ok[ok] = super()._in_workspace(P[ok], corners, f_min)
         F = corners + self.end_effector_mass * self.gravity_vector
         if f_min == 0 and not np.any(F):
-            return ok & self._closed(u)
-        W = u.transpose(0, 2, 1)
-        hi = float(self.config["max_tension"])
-        for f in F:
-            ok &= distribute(W, np.broadcast_to(f, (P.shape[0], 2)), np.full(3, f_min), np.full(3, hi)).feasible
+            ok &= self._closed(self._pulls(P)[0])
         return ok
 
 

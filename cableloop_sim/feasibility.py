@@ -1,0 +1,353 @@
+"""The one feasibility rule (issue 10): can the robot do what a pose or a motion sample asks of it?
+
+A pose (statics, ``mech.statics``) or a sample of a motion (dynamics, ch. 6: ``mech.dynamics``)
+is *feasible* when
+
+* every cable tension lies in [min_tension, max_tension]   (limits ``min_tension``, ``max_tension``),
+* every actuator force in [-max_actuator_force, +max_actuator_force]          (``actuator_force``),
+* every spring deformation delta within the spring's stroke                           (``stroke``),
+* every slider position q within its travel                                           (``travel``),
+* no spring is asked to push, f_s >= 0 (a tension spring)                       (``spring_force``),
+* for the redundant mechanisms, the tension distribution found tensions inside the window at all
+  (``distribution``; the fallback tensions it returns then also break a bound, which is named).
+
+:func:`judge` decides it from what the model computes (:class:`Loads`: tensions, actuator and
+spring forces, actuator positions and spring deformations), never from the geometry, so that a
+model with pulley radii or friction feeds it its own tensions and forces unchanged. It is the only
+place that compares a model quantity with a limit: ``Mechanism.statics(...).feasible``,
+``Mechanism.in_workspace``, the planner (``trajectory``), the kinematics node's rejection and
+clamping (``reference``), the monitor (``supervision.WorkspaceCheck``), the workspace maps of the
+analyses and ``cableloop design`` all call it. The :class:`Verdict` says, per pose, which limit
+binds, for which cable, actuator or spring, and by how much, so that every message is built from it
+("cable a1 would need 446 N (max 100 N)", "slider 1 would need 426 N (max 60 N)").
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+#: Every limit the rule checks, in the order messages and maps list them.
+KINDS: tuple[str, ...] = ("min_tension", "max_tension", "actuator_force", "stroke", "travel",
+                          "spring_force", "distribution")
+
+#: What each limit is called in maps and summaries.
+LABELS: dict[str, str] = {
+    "min_tension": "lower tension bound", "max_tension": "upper tension bound",
+    "actuator_force": "actuator force limit", "stroke": "spring stroke", "travel": "slider travel",
+    "spring_force": "spring would push", "distribution": "no tension distribution",
+}
+
+#: Relative rounding allowance: a quantity exactly at its bound is within it.
+RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """The limits a mechanism's config sets (``Mechanism.bounds()``): tension window (N), actuator
+    force magnitude (N), per-actuator travel and per-spring stroke as (n, 2) [low, high] ranges (m),
+    or None where the mechanism has no such limit, and the names messages use."""
+
+    min_tension: float
+    max_tension: float
+    max_actuator_force: float
+    travel: np.ndarray | None
+    stroke: np.ndarray | None
+    cable_names: tuple[str, ...]
+    actuator_names: tuple[str, ...]
+    spring_names: tuple[str, ...] = ()
+    _stacked: dict = field(default_factory=dict, compare=False, repr=False)  # cache of :meth:`stacked`
+
+    def stacked(self, springs: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of every quantity :func:`feasible` checks in one row, in the order
+        tensions, |actuator forces|, spring deformations (stroke), actuator positions (travel),
+        spring forces (if ``springs``)."""
+        key = bool(springs)
+        if key not in self._stacked:
+            m, a, s = len(self.cable_names), len(self.actuator_names), len(self.spring_names)
+            lo = [np.full(m, self.min_tension), np.full(a, -np.inf)]
+            hi = [np.full(m, self.max_tension), np.full(a, self.max_actuator_force)]
+            if self.stroke is not None:
+                lo.append(self.stroke[:, 0])
+                hi.append(self.stroke[:, 1])
+            if self.travel is not None:
+                lo.append(self.travel[:, 0])
+                hi.append(self.travel[:, 1])
+            if springs:
+                lo.append(np.zeros(s))
+                hi.append(np.full(s, np.inf))
+            self._stacked[key] = (np.concatenate(lo), np.concatenate(hi))
+        return self._stacked[key]
+
+    def with_floor(self, f_min: float | None) -> "Bounds":
+        """The same limits with another tension floor (None: unchanged)."""
+        if f_min is None or float(f_min) == self.min_tension:
+            return self
+        from dataclasses import replace
+        return replace(self, min_tension=float(f_min))
+
+
+@dataclass(frozen=True)
+class Loads:
+    """What the model asks of the robot at N poses or motion samples: the rule's input.
+
+    ``tensions`` (N, n_cables), ``actuator_forces`` (N, n_act), ``spring_forces`` (N, n_springs) or
+    None, ``actuator_positions`` q (N, n_act) and ``spring_deformations`` delta (N, n_springs) or
+    None, ``distributed`` (N,) whether a redundant mechanism's distribution succeeded (None: not
+    redundant)."""
+
+    tensions: np.ndarray
+    actuator_forces: np.ndarray
+    spring_forces: np.ndarray | None = None
+    actuator_positions: np.ndarray | None = None
+    spring_deformations: np.ndarray | None = None
+    distributed: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One broken limit at one pose: its ``kind``, the cable/actuator/spring (``name``, index
+    ``index``), the quantity the model needs (``value``), the bound it breaks and by how much."""
+
+    kind: str
+    name: str
+    index: int
+    value: float
+    bound: float
+    excess: float
+    low: float = float("nan")  # the range, for travel and stroke
+    high: float = float("nan")
+    others: tuple[str, ...] = ()  # further items breaking the same limit there, worst first
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Every item breaking this limit, the worst first."""
+        return (self.name,) + self.others
+
+    def message(self) -> str:
+        """One clause in words, e.g. ``cable a1 would need 446 N (max 100 N)``."""
+        k, n, v = self.kind, self.name, self.value
+        if k == "max_tension":
+            text = f"cable {n} would need {v:.4g} N (max {self.bound:g} N)"
+        elif k == "min_tension":
+            text = f"cable {n} would go slack ({v:.3g} N, min {self.bound:g} N)"
+        elif k == "actuator_force":
+            text = f"{display(n)} would need {abs(v):.4g} N (max {self.bound:g} N)"
+        elif k == "travel":
+            text = f"{display(n)} would need to move to {v:.4g} m (travel {self.low:.4g} to {self.high:.4g} m)"
+        elif k == "stroke":
+            text = f"{display(n)} would need a deformation of {v:.4g} m (stroke {self.low:.4g} to {self.high:.4g} m)"
+        elif k == "spring_force":
+            text = f"{display(n)} would have to push ({v:.3g} N)"
+        else:
+            text = f"no tension distribution within [{self.low:g}, {self.high:g}] N balances the load"
+        if self.others:
+            text += f" (also {', '.join(('cable ' + o) if k in _CABLE_KINDS else display(o) for o in self.others)})"
+        return text
+
+
+_CABLE_KINDS = ("min_tension", "max_tension")
+
+
+def display(name: str) -> str:
+    """``slider1`` -> ``slider 1`` (actuator and spring names in messages)."""
+    return re.sub(r"^([A-Za-z]+)(\d+)$", r"\1 \2", name)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The rule's answer for N poses. For each limit kind (``KINDS``, those that apply):
+    ``excess[kind]`` (N,) how far the worst item is beyond its bound (<= 0: within, in the
+    quantity's unit), ``index[kind]`` which item, ``value[kind]`` its value and ``bound[kind]`` the
+    bound it is compared with. ``feasible`` (N,) is True where no limit is broken."""
+
+    excess: dict[str, np.ndarray]
+    index: dict[str, np.ndarray]
+    value: dict[str, np.ndarray]
+    bound: dict[str, np.ndarray]
+    feasible: np.ndarray
+    bounds: Bounds
+    _names: dict[str, Sequence[str]] = field(default_factory=dict)
+    items: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> (N, n) > 0 where item n breaks it
+
+    def __len__(self) -> int:
+        return int(self.feasible.shape[0])
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The limits that apply to this mechanism, in ``KINDS`` order."""
+        return tuple(k for k in KINDS if k in self.excess)
+
+    def violated(self, kind: str) -> np.ndarray:
+        """(N,) where limit ``kind`` is broken (all False if it does not apply)."""
+        if kind not in self.excess:
+            return np.zeros(len(self), dtype=bool)
+        return self.excess[kind] > 0
+
+    def binding(self) -> np.ndarray:
+        """(N,) the first broken limit per pose in ``KINDS`` order ('' where feasible)."""
+        out = np.full(len(self), "", dtype=object)
+        for kind in reversed(self.kinds):
+            out[self.violated(kind)] = kind
+        return out
+
+    def violations(self, i: int = 0) -> list[Violation]:
+        """Every limit broken at pose i, worst item of each, in ``KINDS`` order."""
+        out = []
+        b = self.bounds
+        for kind in self.kinds:
+            e = float(self.excess[kind][i])
+            if e <= 0:
+                continue
+            j = int(self.index[kind][i])
+            names = self._names.get(kind, ())
+            name = names[j] if j < len(names) else str(j)
+            lo = hi = float("nan")
+            if kind == "travel" and b.travel is not None:
+                lo, hi = (float(x) for x in b.travel[j])
+            elif kind == "stroke" and b.stroke is not None:
+                lo, hi = (float(x) for x in b.stroke[j])
+            elif kind == "distribution":
+                lo, hi = b.min_tension, b.max_tension
+            others: tuple[str, ...] = ()
+            if kind in self.items:
+                row = self.items[kind][i]
+                order = [int(k) for k in np.argsort(-row, kind="stable") if row[k] > 0 and k != j]
+                others = tuple(names[k] for k in order)
+            out.append(Violation(kind, name, j, float(self.value[kind][i]), float(self.bound[kind][i]), e, lo, hi,
+                                 others))
+        return out
+
+    def reason(self, i: int = 0) -> str:
+        """Every broken limit at pose i in words, '' if it is feasible."""
+        return "; ".join(v.message() for v in self.violations(i))
+
+    def take(self, mask: np.ndarray) -> "Verdict":
+        """The verdict of a subset of the poses."""
+        pick = lambda d: {k: v[mask] for k, v in d.items()}  # noqa: E731
+        return Verdict(pick(self.excess), pick(self.index), pick(self.value), pick(self.bound),
+                       self.feasible[mask], self.bounds, self._names, pick(self.items))
+
+
+def _worst(x: np.ndarray, lo, hi) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(excess, index, value, bound) of the item furthest outside [lo, hi] per row of x (N, n)
+    (lo or hi None: one-sided; scalars or (n,) arrays), and the per-item excess beyond the rounding
+    allowance (N, n) (> 0: broken). ``excess`` is the plain distance beyond the bound where it is
+    broken, else <= 0."""
+    if lo is None:
+        d = x - hi
+    elif hi is None:
+        d = lo - x
+    else:
+        d = np.maximum(lo - x, x - hi)
+    e = d - RTOL * (1.0 + np.abs(x))
+    j = e.argmax(axis=1)
+    rows = np.arange(x.shape[0])
+    ej, dj, xj = e[rows, j], d[rows, j], x[rows, j]
+    excess = np.where(ej > 0, dj, np.minimum(dj, 0.0))
+
+    def at(b):
+        return np.full(j.shape, float(b)) if np.ndim(b) == 0 else np.asarray(b)[j]
+    if hi is None:
+        bound = at(lo)
+    elif lo is None:
+        bound = at(hi)
+    else:
+        lo_j, hi_j = at(lo), at(hi)
+        bound = np.where(xj < 0.5 * (lo_j + hi_j), lo_j, hi_j)
+    return excess, j, xj, bound, e
+
+
+def feasible(loads: Loads, bounds: Bounds) -> np.ndarray:
+    """(N,) the rule's ``Verdict.feasible`` alone, without the details (the planner's hot path):
+    every quantity in one row against :meth:`Bounds.stacked`, compared exactly as :func:`judge`
+    compares them (x beyond a bound by more than RTOL (1 + |x|)), so the two always agree."""
+    parts = [loads.tensions, np.abs(loads.actuator_forces)]
+    if bounds.stroke is not None:
+        parts.append(loads.spring_deformations)
+    if bounds.travel is not None:
+        parts.append(loads.actuator_positions)
+    springs = loads.spring_forces is not None
+    if springs:
+        parts.append(loads.spring_forces)
+    X = np.concatenate(parts, axis=1)
+    lo, hi = bounds.stacked(springs)
+    tol = RTOL * (1.0 + np.abs(X))
+    ok = ~np.any(((lo - X) - tol > 0) | ((X - hi) - tol > 0), axis=1)
+    if loads.distributed is not None:
+        ok &= np.asarray(loads.distributed, dtype=bool)
+    return ok
+
+
+def judge(loads: Loads, bounds: Bounds) -> Verdict:
+    """THE feasibility rule (module docstring): every limit of ``bounds`` against ``loads``."""
+    excess, index, value, bound, names, items = {}, {}, {}, {}, {}, {}
+
+    def add(kind: str, x: np.ndarray | None, lo, hi, item_names: Sequence[str]) -> None:
+        if x is None or x.shape[1] == 0:
+            return
+        excess[kind], index[kind], value[kind], bound[kind], items[kind] = _worst(x, lo, hi)
+        names[kind] = item_names
+
+    t = loads.tensions
+    add("min_tension", t, bounds.min_tension, None, bounds.cable_names)
+    add("max_tension", t, None, bounds.max_tension, bounds.cable_names)
+    fa = bounds.max_actuator_force
+    f = loads.actuator_forces
+    if f is not None and f.shape[1]:
+        # |f_m| <= f_max, reported with its sign kept in ``value``
+        e, j, v, _, items["actuator_force"] = _worst(np.abs(f), None, fa)
+        rows = np.arange(f.shape[0])
+        excess["actuator_force"], index["actuator_force"] = e, j
+        value["actuator_force"], bound["actuator_force"] = f[rows, j], np.full(f.shape[0], fa)
+        names["actuator_force"] = bounds.actuator_names
+    if bounds.stroke is not None:
+        add("stroke", loads.spring_deformations, bounds.stroke[:, 0], bounds.stroke[:, 1], bounds.spring_names)
+    if bounds.travel is not None:
+        add("travel", loads.actuator_positions, bounds.travel[:, 0], bounds.travel[:, 1], bounds.actuator_names)
+    if loads.spring_forces is not None:
+        add("spring_force", loads.spring_forces, 0.0, None, bounds.spring_names)
+    if loads.distributed is not None:
+        N = t.shape[0]
+        failed = ~np.asarray(loads.distributed, dtype=bool)
+        excess["distribution"] = np.where(failed, 1.0, -1.0)
+        index["distribution"] = np.zeros(N, dtype=int)
+        value["distribution"] = np.zeros(N)
+        bound["distribution"] = np.zeros(N)
+    feasible = np.ones(t.shape[0], dtype=bool)
+    for e in excess.values():
+        feasible &= ~(e > 0)
+    if "distribution" in excess:
+        # a failed distribution returns fallback tensions that break a bound: name that bound, and
+        # report the distribution itself only when no bound explains it
+        others = np.zeros(t.shape[0], dtype=bool)
+        for k, e in excess.items():
+            if k != "distribution":
+                others |= e > 0
+        excess["distribution"] = np.where(others, np.minimum(excess["distribution"], 0.0), excess["distribution"])
+    return Verdict(excess, index, value, bound, feasible, bounds, names, items)
+
+
+def all_of(verdicts: Sequence[Verdict]) -> Verdict:
+    """The verdict of several checks of the same poses (e.g. the corners of a force box): a pose
+    is feasible if every check is, and each limit reports its worst case over the checks."""
+    first = verdicts[0]
+    if len(verdicts) == 1:
+        return first
+    excess, index, value, bound = {}, {}, {}, {}
+    for kind in first.excess:
+        E = np.stack([v.excess[kind] for v in verdicts])
+        k = np.argmax(E, axis=0)
+        cols = np.arange(E.shape[1])
+        excess[kind] = E[k, cols]
+        index[kind] = np.stack([v.index[kind] for v in verdicts])[k, cols]
+        value[kind] = np.stack([v.value[kind] for v in verdicts])[k, cols]
+        bound[kind] = np.stack([v.bound[kind] for v in verdicts])[k, cols]
+    items = {kind: np.maximum.reduce([v.items[kind] for v in verdicts]) for kind in first.items}
+    feasible = np.logical_and.reduce([v.feasible for v in verdicts])
+    return Verdict(excess, index, value, bound, feasible, first.bounds, first._names, items)
+
+
+__all__ = ["KINDS", "LABELS", "Bounds", "Loads", "Verdict", "Violation", "all_of", "display", "feasible", "judge"]
