@@ -134,6 +134,8 @@ class KinematicsNode(CableloopNode):
                     values["slack_cables"] = " ".join(res.rejection.slack_cables)
                 if res.rejection is not None and res.rejection.where is not None:
                     values["where"] = res.rejection.where.tolist()
+                if res.rejection is not None and res.rejection.limit:
+                    values["limit"] = res.rejection.limit  # the first limit the goal breaks (feasibility rule)
                 level = "OK" if res.accepted and not res.clamped else "WARN"
                 reports.append(("goal", level, res.message, values))
         return reports

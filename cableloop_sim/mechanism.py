@@ -365,6 +365,22 @@ class Mechanism:
         floor = self._floor(f_min)
         return self._package(P, self._dynamics(P, V, A, self._forces(f_ext, P.shape[0]), floor), single, floor)
 
+    def held_response(self, p: Any) -> np.ndarray:
+        """Change of the cable tensions per newton of unexpected external force, actuators held,
+        (..., n_cables, dof). Non-redundant mechanisms: a held transmission is rigid (the sliders fix
+        the pose, Sec. 3.2), so it is the statics' own dependence on the force, exact since the
+        statics are affine in it. Redundant families override it with the cables' stretch
+        (:func:`cableloop_sim.tension.held_response`)."""
+        P, single = self._poses(p)
+        n = P.shape[0]
+        base = self._statics(P, self._forces(None, n))[0]
+        cols = []
+        for i in range(self.dof):
+            e = np.zeros(self.dof)
+            e[i] = 1.0
+            cols.append(self._statics(P, self._forces(e, n))[0] - base)
+        return unbatch(np.stack(cols, axis=-1), single)
+
     def force_set(self, p: Any, f_min: float = 0.0, f_max: float | None = None, **options: Any) -> Zonotopes:
         """The zonotopes of cable forces available at p (the thesis's sets A, B, C, D);
         ``options`` are family-specific (e.g. ``actuator_bounds`` of the three-loop mechanism)."""

@@ -67,8 +67,10 @@ class SlackCheck:
 
 
 class WorkspaceCheck:
-    """ERROR while the measured end-effector is outside the static workspace for the payload;
-    WARN while the latest goal stands rejected or clamped by the kinematics node."""
+    """ERROR while the measured end-effector is outside the footprint, or where the model cannot
+    hold it for the payload by the feasibility rule (:mod:`cableloop_sim.feasibility`: every
+    limit, named in the message and in ``values['limit']``); WARN while the latest goal stands
+    rejected or clamped by the kinematics node (its message names the limit)."""
 
     def __init__(self, mech: Mechanism, f_min: float, margin: float = 0.0):
         self.mech = mech
@@ -87,17 +89,27 @@ class WorkspaceCheck:
     def status(self) -> Status:
         if self.position is None:
             return Status("STALE", "no end-effector position received yet")
-        box = np.stack([self.payload, self.payload])
-        inside = bool(self.mech.in_workspace(self.position, box, self.f_min))
-        values = {"position": self.position.round(6).tolist()}
-        if not inside:
-            from .trajectory import explain
-            why = explain(self.mech, self.position, self.payload, self.f_min)
-            return Status("ERROR", f"end-effector outside the static workspace: {why.message}",
-                          {**values, "slack_cables": " ".join(why.slack_cables)})
+        p = self.position
+        values: dict[str, object] = {"position": p.round(6).tolist()}
+        fp = self.mech.footprint
+        if not (np.all(np.isfinite(p)) and fp.contains(p[None])[0]):
+            return Status("ERROR", f"end-effector outside the footprint at {_fmt(p)} (bounds {_fmt(fp.lower)} to "
+                          f"{_fmt(fp.upper)})", {**values, "limit": "footprint"})
+        from .errors import CableloopError
+        try:
+            verdict = self.mech.feasibility(p, np.stack([self.payload, self.payload]), self.f_min)
+        except CableloopError as exc:  # e.g. out of reach of a loop (ch. 2)
+            return Status("ERROR", f"end-effector at {_fmt(p)} outside the static workspace: {exc}",
+                          {**values, "limit": "reach"})
+        if not verdict.feasible[0]:
+            found = verdict.violations(0)
+            slack = [n for v in found if v.kind == "min_tension" for n in v.names]
+            return Status("ERROR", f"end-effector at {_fmt(p)} outside the static workspace: {verdict.reason(0)}",
+                          {**values, "limit": found[0].kind, "limit_items": " ".join(found[0].names),
+                           "slack_cables": " ".join(slack)})
         if self.goal_problem:
             return Status("WARN", self.goal_problem, values)
-        return Status("OK", f"end-effector {_fmt(self.position)} inside the static workspace", values)
+        return Status("OK", f"end-effector {_fmt(p)} inside the static workspace", values)
 
 
 class TrackingCheck:

@@ -75,7 +75,7 @@ def worst_case(mech: Mechanism, P: Any, f_ext_box: Any = None, chunk: int = 2000
     return WorstCase(t_min, fs_min, fm_max, arg, corners)
 
 
-def safe_in_workspace(mech: Mechanism, P: Any, f_ext_box: Any = None, f_min: float = 0.0) -> np.ndarray:
+def safe_in_workspace(mech: Mechanism, P: Any, f_ext_box: Any = None, f_min: float | None = None) -> np.ndarray:
     """``in_workspace`` over a batch in which a few poses may be singular for the statics (they
     count as outside) instead of failing the whole batch."""
     P, _ = as_batch(P, mech.dof, "p")

@@ -57,7 +57,7 @@ def exit_distances(mech: Mechanism, origin: np.ndarray, D: np.ndarray) -> np.nda
     return t.min(axis=1)
 
 
-def workspace_predicate(mech: Mechanism, f_ext_box: Any = None, f_min: float = 0.0) -> Predicate:
+def workspace_predicate(mech: Mechanism, f_ext_box: Any = None, f_min: float | None = None) -> Predicate:
     return lambda P: np.asarray(mech.in_workspace(P, f_ext_box, f_min), dtype=bool)
 
 

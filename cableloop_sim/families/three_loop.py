@@ -544,8 +544,7 @@ class ThreeLoopSlider(Redundant, Mechanism):
     def _default_travel(self) -> np.ndarray:
         """rho over the reachable part of the footprint, sampled and widened 2 % (base class)."""
         P = self._footprint_samples()
-        P = P[(self.footprint.margin(P) > 1e-3 * self.footprint.scale) & self._reachable(P)]
-        return self._sampled_range(self._ik(P)[0])
+        return self._sampled_range(self._ik(P[self._reachable(P)])[0])
 
     def _in_workspace(self, P, corners, f_min):
         """The feasibility rule where every loop closes (Eq. 2.3 has a root on the slider's

@@ -54,19 +54,21 @@ def _workspace_cases(spec: MechSpec, opts: dict[str, Any], progress: Progress, n
         ax.set_title(f"{case_label(d)}\n{describe(mech)}", fontsize=9)
         data["cases"].append({"kr_fo": d, "preload": float(mech.config["preload"]),
                               "stiffness": float(mech.config["stiffness"]), "fraction": panel["fraction"],
-                              "workspace": panel["workspace"], "tensions": panel["tensions"]})
+                              "workspace": panel["workspace"], "tensions": panel["tensions"],
+                              "removed_fraction": panel["removed_fraction"]})
         summary[f"workspace fraction ({case_label(d)})"] = round(panel["fraction"], 4)
         X, Y = np.meshgrid(*grid.axes, indexing="ij")
+        binding = panel["binding"].ravel()
         for j in range(X.size):
             if grid.inside[j]:
-                rows.append([d, X.ravel()[j], Y.ravel()[j], bool(panel["workspace"].ravel()[j])]
+                rows.append([d, X.ravel()[j], Y.ravel()[j], bool(panel["workspace"].ravel()[j]), binding[j]]
                             + [panel["tensions"][c].ravel()[j] for c in (cables or mech.cable_names)])
         progress.update()
     for ax in axes[n:]:
         ax.set_visible(False)
     data["x"], data["y"] = grid.axes
     suptitle(fig, f"{what} ({ref}), {base.name}, f_ext = 0, grid {opts['grid']}x{opts['grid']}")
-    header = ["kr_fo", "x_m", "y_m", "in_workspace"] + [f"tension_{c}_N" for c in (cables or base.cable_names)]
+    header = ["kr_fo", "x_m", "y_m", "in_workspace", "limit"] + [f"tension_{c}_N" for c in (cables or base.cable_names)]
     return Result(name, ref, what, fig, data, {"maps": (header, rows)}, summary)
 
 

@@ -267,6 +267,7 @@ class Analysis:
     options: tuple[Option, ...]
     quick: dict[str, Any]
     fn: AnalysisFn
+    as_configured: bool = False  # True: the shipped robot's config, not the thesis's normalised units
 
     def option(self, name: str) -> Option:
         for o in self.options:
@@ -281,13 +282,14 @@ REGISTRY: dict[str, Analysis] = {}
 
 def analysis(name: str, figure: str, chapter: int, summary: str, mechanisms: Sequence[str],
              thesis: dict[str, Any] | None = None, options: Sequence[Option] = (),
-             quick: dict[str, Any] | None = None) -> Callable[[AnalysisFn], AnalysisFn]:
-    """Register ``fn`` as analysis ``name`` (decorator)."""
+             quick: dict[str, Any] | None = None, as_configured: bool = False) -> Callable[[AnalysisFn], AnalysisFn]:
+    """Register ``fn`` as analysis ``name`` (decorator). ``as_configured`` analyses start from the
+    mechanism's own config (a desk-sized robot with its limits) instead of the thesis's units."""
     def deco(fn: AnalysisFn) -> AnalysisFn:
         if name in REGISTRY:
             raise ValueError(f"analysis {name!r} registered twice")
         REGISTRY[name] = Analysis(name, figure, chapter, summary, tuple(mechanisms), dict(thesis or {}),
-                                  tuple(options), dict(quick or {}), fn)
+                                  tuple(options), dict(quick or {}), fn, as_configured)
         return fn
     return deco
 
@@ -313,7 +315,7 @@ def _figure_key(ref: str) -> tuple[float, ...]:
 
 
 def _load_chapters() -> None:
-    from . import ch2, ch3, ch4, ch5, ch6, ch7  # noqa: F401  (they register themselves)
+    from . import ch2, ch3, ch4, ch5, ch6, ch7, limits  # noqa: F401  (they register themselves)
 
 
 def run_analysis(name: str, mechanism: str | None = None, overrides: dict[str, Any] | None = None,
@@ -336,7 +338,8 @@ def run_analysis(name: str, mechanism: str | None = None, overrides: dict[str, A
     for key, value in user.items():
         if isinstance(value, float) and not math.isfinite(value):
             raise InputError(f"override {key} must be finite, got {value!r}")
-    spec = MechSpec(mech, {**THESIS_UNIT.get(mech, {}), **a.thesis}, user)
+    units = {} if a.as_configured else THESIS_UNIT.get(mech, {})
+    spec = MechSpec(mech, {**units, **a.thesis}, user)
     spec.load()  # fail early, with the config's message, on a bad override
     progress = progress or silent()
     try:
