@@ -267,14 +267,15 @@ class Mechanism:
 
     def _sampled_range(self, values: np.ndarray) -> np.ndarray:
         """[min, max] per column of samples, widened by 2 % of the span at both ends (the
-        extremes may fall between samples), (n, 2)."""
+        extremes may fall between samples; a guide's hard stop in the simulator must leave room
+        for the cables' stretch where the rigid model reaches the extreme), (n, 2)."""
         lo, hi = values.min(axis=0), values.max(axis=0)
         pad = 0.02 * (hi - lo) + 1e-9 * self.footprint.scale
         return np.stack([lo - pad, hi + pad], axis=1)
 
     def _default_travel(self) -> np.ndarray:
         """Default slider travel: the range of q over the footprint (sampled, widened 2 %), so that
-        it removes no pose of the footprint; families with an exact range override it."""
+        it removes no pose of the footprint; families whose extremes are known exactly override it."""
         return self._sampled_range(self._ik(self._footprint_samples())[0])
 
     def _default_stroke(self) -> np.ndarray:

@@ -140,7 +140,9 @@ class SpringLoadedLoops(Mechanism):
         vertices include A and B their extremes are at vertices: |PA| +- |PB| and |PA| are convex
         (maxima at vertices), and the triangle inequality bounds them below by their values at A
         or B (|PA| + |PB| >= |AB|, |PB| - |PA| >= -|AB|, |PA| >= 0). So the ranges over the
-        pulleys are exactly those over the footprint."""
+        pulleys are exactly those over the footprint; they are widened by 2 % of their span at each
+        end, as the sampled ones (a carriage on a diagonal sits at delta = 0 the whole way: its
+        stop must leave room for the cables' stretch)."""
         return self._vertex_range(0)
 
     def _default_stroke(self) -> np.ndarray:
@@ -149,7 +151,7 @@ class SpringLoadedLoops(Mechanism):
     def _vertex_range(self, which: int) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore"):  # a span of length 0 at its own pulley
             x = self._ik(self.footprint.vertices)[which]
-        return np.stack([x.min(axis=0), x.max(axis=0)], axis=1)
+        return self._sampled_range(x)
 
     def _statics(self, P, F, floor=None):
         _, Sa, Sb, La, Lb = self._spans(P)

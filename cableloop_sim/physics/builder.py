@@ -54,6 +54,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..mechanism import GRAVITY, Mechanism
+from . import stops
 
 #: Stretch-mode resolution per time step (see the module docstring): omega h and gamma h bounds.
 OMEGA_H = 0.5
@@ -257,6 +258,8 @@ class ModelBuilder:
         #: passive guides (not servos, not springs) that follow P rigidly as q = row . p
         self.passive: dict[str, np.ndarray] = {}
         self.notes: list[str] = []
+        self.stop_joints: list[str] = []  # guides with hard stops (travel, stroke; physics/stops.py)
+        self.frame_tendons: list[str] = []  # the end-effector's frame stops
         self._sites: set[str] = set()
         #: the overview camera looks along -camera_direction at the model's bounding sphere
         self.camera_direction = np.array([0.2, -0.75, 0.65])
@@ -323,10 +326,12 @@ class ModelBuilder:
         return guide.travel + self.clearance
 
     def guide(self, name: str, origin: Any, axis: Any, mass: float, travel: float, kind: str,
-              home: float = 0.0, rail: tuple[float, float] | None = None) -> Guide:
+              home: float = 0.0, rail: tuple[float, float] | None = None,
+              limits: tuple[float, float] | None = None) -> Guide:
         """A body on a slide joint through ``origin`` (q = 0) along ``axis``, at q = ``home`` in
         the reference configuration (the joint's ``ref``, so that qpos0 is the reference pose);
-        a rail is drawn over ``rail`` = (q_lo, q_hi) (default +-travel). A massless guide gets
+        a rail is drawn over ``rail`` = (q_lo, q_hi) (default +-travel); ``limits`` = (q_lo, q_hi)
+        puts hard stops there (:mod:`.stops`) and widens ``travel`` to reach them. A massless guide gets
         1e-4 m_p so that MuJoCo can integrate it. Gravity is compensated on guides
         (``gravcomp``): as in the analytic model, only the end-effector has weight."""
         mj = self.mj
@@ -337,7 +342,10 @@ class ModelBuilder:
         body = self.spec.worldbody.add_body(name=name, pos=origin + home * axis, mass=mass,
                                             inertia=[1e-6 * mass * self.scale**2] * 3, gravcomp=1.0)
         body.explicitinertial = True
-        body.add_joint(name=name, type=mj.mjtJoint.mjJNT_SLIDE, axis=axis, ref=float(home))
+        joint = body.add_joint(name=name, type=mj.mjtJoint.mjJNT_SLIDE, axis=axis, ref=float(home))
+        if limits is not None:  # hard stops at the configured travel/stroke (``limits``: q range)
+            stops.limit_joint(self, joint, *limits)
+            travel = stops.reach(limits, travel, home)
         half = 0.025 * self.scale
         body.add_geom(name=name, type=mj.mjtGeom.mjGEOM_BOX, size=[half, half, half],
                       rgba=COLOURS["carriage" if kind == "carriage" else "slider"], contype=0,
@@ -452,6 +460,7 @@ class ModelBuilder:
                     for site in branch:
                         span.wrap_site(site)
                 span.rgba = COLOURS["span"]
+        stops.frame(self)
         self._sensors()
         self._camera()
         model = spec.compile()
@@ -508,6 +517,7 @@ class ModelBuilder:
             add(name=f"length_{c.name}", type=S.mjSENS_TENDONPOS, objtype=O.mjOBJ_TENDON, objname=f"cable_{c.name}")
             if c.span is not None:
                 add(name=f"span_{c.name}", type=S.mjSENS_TENDONPOS, objtype=O.mjOBJ_TENDON, objname=f"span_{c.name}")
+        stops.sensors(self)
 
     def _camera(self, fovy: float = 45.0) -> None:
         """The ``overview`` camera: framing the bounding sphere of every fixed point and rail."""

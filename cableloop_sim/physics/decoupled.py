@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from .builder import ModelBuilder
+from .stops import guide_stops
 
 
 def build(b: ModelBuilder) -> None:
@@ -48,17 +49,20 @@ def build(b: ModelBuilder) -> None:
     w = 0.02 * s  # half width of the pulleys on P and on the edge sliders
 
     def body(name, origin, axis, mass, travel, kind="slider"):
-        g = b.guide(name, origin, axis, mass, travel, kind)
+        # the edge sliders and connectors run on rails as long as the frame's edges
+        g = b.guide(name, origin, axis, mass, travel, kind, limits=(-travel, travel))
         b.passive[name] = (axis[:2] if kind != "actuator" else None)
         return g
 
     # y chain (axis +y) and x chain (axis +x)
-    A2 = b.guide("actuator_y", [sx + 0.6 * s, 0.0, zby], ey, mech.actuator_mass, sy, "slider")
+    A2 = b.guide("actuator_y", [sx + 0.6 * s, 0.0, zby], ey, mech.actuator_mass, sy, "slider",
+                 limits=guide_stops(mech, "travel", 1))
     S3 = body("S3", [sx, 0.0, 0.0], ey, ms, sy)
     S4 = body("S4", [-sx, 0.0, 0.0], ey, ms, sy)
     C3 = body("C3", [sx + 0.3 * s, 0.0, zby], ey, mc, sy, "carriage")
     C4 = body("C4", [-sx - 0.3 * s, 0.0, zby], ey, mc, sy, "carriage")
-    A1 = b.guide("actuator_x", [0.0, -sy - 0.6 * s, zbx], ex, mech.actuator_mass, sx, "slider")
+    A1 = b.guide("actuator_x", [0.0, -sy - 0.6 * s, zbx], ex, mech.actuator_mass, sx, "slider",
+                 limits=guide_stops(mech, "travel", 0))
     S1 = body("S1", [0.0, sy, 0.0], ex, ms, sx)
     S2 = body("S2", [0.0, -sy, 0.0], ex, ms, sx)
     C1 = body("C1", [0.0, -sy - 0.3 * s, zbx], ex, mc, sx, "carriage")

@@ -86,6 +86,7 @@ class Simulator:
         built = build_model(mech, timestep)
         self.spec, self.model, self.cables = built.spec, built.model, built.cables
         self.notes = list(built.builder.notes)
+        self._stop_joints = list(built.builder.stop_joints)
         self.data = mj.MjData(self.model)
         m = self.model
         self.timestep = float(m.opt.timestep)
@@ -350,6 +351,19 @@ class Simulator:
             slack=dict(zip(names, (tension < self.slack_tension).tolist())),
             piece_lengths=dict(zip(names, s[g["length"]].tolist())),
         )
+
+    def frame_reaction(self) -> np.ndarray:
+        """The force (world frame, N) the frame's stops exert on the end-effector now (zero away
+        from the frame; :mod:`.stops`): each face pushes along its inward normal."""
+        self.state()  # evaluated at the present state (one mj_forward if it changed)
+        normals = self.mech.footprint.normals
+        f = [float(self.data.sensor(f"stop_frame{k}").data[0]) for k in range(len(normals))]
+        return -np.asarray(f) @ normals
+
+    def stop_forces(self) -> dict[str, float]:
+        """Reaction of every slider's and carriage's hard stop now (N, along its joint), by name."""
+        self.state()
+        return {n: float(self.data.sensor(f"stop_{n}").data[0]) for n in self._stop_joints}
 
     def tensions(self) -> np.ndarray:
         """Cable tensions at the last step (no re-evaluation), in ``mech.cable_names`` order:

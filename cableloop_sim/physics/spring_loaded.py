@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from .builder import ModelBuilder, perpendicular, unit
+from .stops import guide_stops
 
 
 def travel(mech) -> tuple[np.ndarray, np.ndarray | None]:
@@ -80,11 +81,11 @@ def build(b: ModelBuilder) -> None:
         carriage = None
         if ba != 0 or bb != 0:
             carriage = b.guide(f"spring{i + 1}", origin + 0.3 * s * nrm, u, mech.carriage_mass,
-                               float(d_travel[i]), "carriage")
+                               float(d_travel[i]), "carriage", limits=guide_stops(mech, "stroke", i))
             anchor = carriage.origin - (carriage.travel + b.clearance) * u
             b.spring(carriage, mech.preload, mech.stiffness, anchor=anchor)
         slider = b.guide(f"slider{i + 1}", origin - 0.3 * s * nrm, u, mech.actuator_mass,
-                         float(q_travel[i]), "slider")
+                         float(q_travel[i]), "slider", limits=guide_stops(mech, "travel", i))
         b.servo(slider)
         g = 0.025 * s
         for side, first, vias, alpha, beta, sign in (("a", A, vias_a, aa, ba, 1.0), ("b", B, vias_b, ab, bb, -1.0)):

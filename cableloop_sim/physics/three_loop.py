@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .builder import ModelBuilder
+from .stops import guide_stops
 
 
 def build(b: ModelBuilder) -> None:
@@ -32,7 +33,8 @@ def build(b: ModelBuilder) -> None:
         A2 = b.pulley(f"pulley_A{i + 1}2", mech.pulleys[i, 1])
         g = b.guide(slider, mech.guide_origins[i], mech.guide_directions[i], mech.actuator_mass,
                     float(rho_max[i]), "slider", home=float(mech.home_extensions[i]),
-                    rail=(float(lo[i]) - 0.05 * s, float(hi[i]) + 0.05 * s))
+                    rail=(float(lo[i]) - 0.05 * s, float(hi[i]) + 0.05 * s),
+                    limits=guide_stops(mech, "travel", i))
         b.servo(g)
         B = b.guide_site(g, f"pulley_B{i + 1}", np.zeros(3))
         route = b.cable(cable, span=[[P, A1], [A2, P]])
