@@ -3,11 +3,13 @@ stiffness k and, for a planar rectangle, its aspect ratio, so that the usable wo
 large as possible (or the mean force capability r_f as high as possible) for a payload and a
 maximum actuator force.
 
-The usable workspace of a design is the set of poses where, for every external force in the
-payload box ``|f_ext_j| <= payload_j`` (its corners suffice, the statics being affine in the
-force, App. A): every cable keeps at least ``min_tension``, every spring pulls, and every
-actuator force of the statics (Eq. 3.43/4.12) satisfies ``|f_m| <= max_actuator_force``; only its
-connected part around the reference pose counts. The aspect ratio gamma = y_b2/x_b2 keeps the
+The usable workspace of a design is the set of poses that the feasibility rule
+(:mod:`cableloop_sim.feasibility`) accepts for every external force in the payload box
+``|f_ext_j| <= payload_j`` (its corners suffice, the statics being affine in the force, App. A):
+every cable tension in [min_tension, max_tension], every spring pulling and within its stroke,
+every slider within its travel, and every actuator force of the statics (Eq. 3.43/4.12) within
+``|f_m| <= max_actuator_force`` (the design's value); only its connected part around the
+reference pose counts. The aspect ratio gamma = y_b2/x_b2 keeps the
 footprint's area (x_b2 y_b2 = r^2 of the configured rectangle), so that a rectangle is compared
 with the square of the same size.
 
@@ -28,7 +30,7 @@ from scipy import ndimage
 from scipy.optimize import differential_evolution
 
 from ._arrays import finite_scalar
-from .analysis.cables import worst_case
+from .analysis.cables import safe_in_workspace, worst_case
 from .analysis.grids import Grid, footprint_grid
 from .errors import InputError
 from .mechanism import Mechanism
@@ -84,6 +86,8 @@ class DesignProblem:
         for key in ("preload", "stiffness") + (("half_width", "half_height", "half_side") if self.aspect else ()):
             if key in self.overrides:
                 raise InputError(f"override {key!r} is a design variable; leave it out")
+        if "max_actuator_force" in self.overrides:
+            raise InputError("override 'max_actuator_force' is the design's own limit; give it as max_actuator_force")
         return replace(self, payload=payload, max_actuator_force=F)
 
     @property
@@ -179,7 +183,9 @@ def _base(problem: DesignProblem) -> Mechanism:
 def build(problem: DesignProblem, preload: float, stiffness: float, aspect: float = 1.0) -> Mechanism:
     """The mechanism of a candidate (aspect: gamma = y_b2/x_b2 at the configured footprint area)."""
     kw = dict(problem.overrides)
-    kw.update(preload=float(preload), stiffness=float(stiffness))
+    kw.update(preload=float(preload), stiffness=float(stiffness), max_actuator_force=float(problem.max_actuator_force))
+    if problem.min_tension is not None:
+        kw["min_tension"] = float(problem.min_tension)
     if problem.aspect:
         base = _base(problem)
         r = math.sqrt(float(base.half_width) * float(base.half_height))
@@ -210,9 +216,7 @@ def evaluate(problem: DesignProblem, preload: float, stiffness: float, aspect: f
     f_min = _min_tension(problem, mech)
     F = problem.max_actuator_force
     wc = worst_case(mech, P, np.asarray(problem.payload))
-    with np.errstate(invalid="ignore"):
-        ok = (np.all(wc.tensions >= f_min, axis=1) & np.all(wc.spring_forces >= 0, axis=1)
-              & np.all(wc.actuator_forces <= F, axis=1))
+    ok = safe_in_workspace(mech, P, np.asarray(problem.payload), f_min)  # the feasibility rule, all limits
     mask = np.zeros(grid.points.shape[0], dtype=bool)
     mask[np.nonzero(inside)[0]] = ok
     mask = grid.reshape(mask)

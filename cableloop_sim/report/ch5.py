@@ -21,6 +21,10 @@ SPOOL_OF = {"planar_symmetric": "planar_four_spool", "spatial_symmetric": "spati
 #: The table of Sec. 5.3.1 as printed: mean r_f over the disk of radius rho r, f_min = 0.1, f_m,max = 1.
 SEC5_3_1 = {("spool", 0.9): 0.6660, ("spool", 0.8): 0.7144, ("spring-loaded", 0.9): 0.4749,
             ("spring-loaded", 0.8): 0.5168}
+#: The sampling that reproduces it: an unweighted polar grid of 10 radii (0 to rho r) x 36 angles.
+SEC5_3_1_SCHEME = dict(scheme="unweighted_polar", n=10, angles=36)
+#: The largest residual of that reproduction (N): 1.8 % of the printed 0.4749.
+SEC5_3_1_TOL = 0.01
 
 
 def _spool(spec: MechSpec, **case: Any) -> Mechanism:
@@ -271,7 +275,8 @@ def rf_volumes(spec: MechSpec, opts: dict[str, Any], progress: Progress) -> Resu
           options=[Option("rho", "0.9,0.8", "disk radii rho (x r)", "floats", minimum=0.0),
                    Option("points", 21, "kr/f_o samples", "int", minimum=2),
                    Option("f_min", 0.0, "minimum cable force, N", minimum=0.0),
-                   Option("scheme", "polar", "disk sampling scheme", "str", choices=("polar", "grid", "random")),
+                   Option("scheme", "polar", "disk sampling scheme (area-weighted, or the Sec. 5.3.1 table's "
+                          "unweighted polar grid)", "str", choices=("polar", "grid", "random", "unweighted_polar")),
                    Option("n", 48, "disk sampling resolution", "int", minimum=1)],
           quick={"points": 3, "n": 8, "rho": "0.9"})
 def mean_rf(spec: MechSpec, opts: dict[str, Any], progress: Progress) -> Result:
@@ -305,56 +310,75 @@ def mean_rf(spec: MechSpec, opts: dict[str, Any], progress: Progress) -> Result:
                    for c in data["curves"]})
 
 
-def sec5_3_1_values(spec: MechSpec | None = None, scheme: str = "polar", n: int = 64, f_min: float = 0.1) -> dict:
-    """The project's values for the table of Sec. 5.3.1 under stated assumptions: r = 1, f_min = 0.1;
-    spool cables in [f_min, 1]; spring-loaded f_o = 2 f_m,max = 2, k = 0, f_max = f_s/2 - f_min."""
+def sec5_3_1_values(spec: MechSpec | None = None, scheme: str = "polar", n: int = 64, f_min: float = 0.1,
+                    angles: int = 36) -> dict:
+    """The project's values for the table of Sec. 5.3.1: r = 1, f_min = 0.1; spool cables in
+    [f_min, 1]; spring-loaded f_o = 2 f_m,max = 2, k = 0, f_max = f_s/2 - f_min. With
+    ``SEC5_3_1_SCHEME`` (unweighted polar grid) they reproduce the print within 0.4-1.8 %; the
+    area-weighted schemes give the physically meaningful means, 9-21 % lower."""
     from .core import THESIS_UNIT
     spec = spec or MechSpec("planar_symmetric", {**THESIS_UNIT["planar_symmetric"], **LOOP})
     loop, spool = spec.load(), _spool(spec)
     r = float(loop.size)
     out = {}
     for rho in (0.9, 0.8):
-        out[("spool", rho)] = disk_average_rf(spool, rho * r, f_min, float(spool.config["max_tension"]), scheme, n)
-        out[("spring-loaded", rho)] = disk_average_rf(loop, rho * r, f_min, None, scheme, n)
+        out[("spool", rho)] = disk_average_rf(spool, rho * r, f_min, float(spool.config["max_tension"]), scheme, n,
+                                              angles=angles)
+        out[("spring-loaded", rho)] = disk_average_rf(loop, rho * r, f_min, None, scheme, n, angles=angles)
     return out
 
 
 @analysis("rf_table", "Sec. 5.3.1 (table)", 5,
-          "mean r_f over the disks rho = 0.9, 0.8 for the spool and spring-loaded mechanisms (f_min = 0.1), "
-          "against the printed table, for three sampling schemes", ["planar_symmetric"], thesis=LOOP,
-          options=[Option("n", 64, "disk sampling resolution", "int", minimum=1),
+          "mean r_f over the disks rho = 0.9, 0.8 for the spool and spring-loaded mechanisms (f_min = 0.1): the printed "
+          "table reproduced by an unweighted polar grid, beside the area-weighted means", ["planar_symmetric"],
+          thesis=LOOP,
+          options=[Option("n", 64, "resolution of the area-weighted schemes", "int", minimum=1),
+                   Option("radii", 10, "radii of the unweighted polar grid (0 to rho r)", "int", minimum=2),
+                   Option("angles", 36, "angles of the unweighted polar grid", "int", minimum=1),
                    Option("f_min", 0.1, "minimum cable force, N", minimum=0.0)],
           quick={"n": 8})
 def rf_table(spec: MechSpec, opts: dict[str, Any], progress: Progress) -> Result:
-    schemes = ("polar", "grid", "random")
+    schemes = ("unweighted_polar", "polar", "grid", "random")
     progress.total = len(schemes)
     values = {}
     for s in schemes:
-        values[s] = sec5_3_1_values(spec, s, opts["n"], opts["f_min"])
+        n = opts["radii"] if s == "unweighted_polar" else opts["n"]
+        values[s] = sec5_3_1_values(spec, s, n, opts["f_min"], opts["angles"])
         progress.update()
     keys = list(SEC5_3_1)
-    fig, axes = new_figure(1, 1, size=(7.0, 4.2))
+    fig, axes = new_figure(1, 1, size=(7.4, 4.4))
     ax = axes[0]
     x = np.arange(len(keys))
-    w = 0.2
-    ax.bar(x - 1.5 * w, [SEC5_3_1[k] for k in keys], w, color="0.6", label="thesis (Sec. 5.3.1)")
+    w = 0.16
+    ax.bar(x - 2 * w, [SEC5_3_1[k] for k in keys], w, color="0.6", label="thesis (Sec. 5.3.1)")
+    label = {"unweighted_polar": f"unweighted polar grid {opts['radii']} x {opts['angles']} (reproduces the print)",
+             "polar": "area-weighted, polar rings", "grid": "area-weighted, Cartesian grid",
+             "random": "area-weighted, random"}
     for i, s in enumerate(schemes):
-        ax.bar(x + (i - 0.5) * w, [values[s][k] for k in keys], w, color=f"C{i}", label=f"project, {s} sampling")
+        ax.bar(x + (i - 1) * w, [values[s][k] for k in keys], w, color=f"C{i}", label=label[s])
     ax.set_xticks(x, [f"{m}\nrho = {fmt(rho)}" for m, rho in keys])
     ax.set_ylabel("mean r_f over the disk (N)")
     ax.legend(fontsize=7)
     loop = spec.load()
     import textwrap
-    ax.set_title("\n".join(textwrap.wrap(f"loop {describe(loop)}, f_min = {fmt(opts['f_min'])} N, f_max = f_s/2 - "
-                                         f"f_min; spool [{fmt(opts['f_min'])}, 1] N. The thesis's sampling and spring "
-                                         "parameters are not stated: ambiguous.", 110)), fontsize=8)
+    residual = {k: values["unweighted_polar"][k] - SEC5_3_1[k] for k in keys}
+    worst = max(abs(v) / SEC5_3_1[k] for k, v in residual.items())
+    ax.set_title("\n".join(textwrap.wrap(
+        f"loop {describe(loop)}, f_min = {fmt(opts['f_min'])} N, f_max = f_s/2 - f_min; spool [{fmt(opts['f_min'])}, 1] "
+        f"N. The print is an unweighted mean over a polar grid (residual at most {worst:.1%}); the area-weighted "
+        "means are the physically meaningful ones.", 110)), fontsize=8)
     suptitle(fig, "Mean r_f over a disk (table of Sec. 5.3.1)")
-    rows = [[m, rho, SEC5_3_1[(m, rho)]] + [values[s][(m, rho)] for s in schemes] for m, rho in keys]
+    rows = [[m, rho, SEC5_3_1[(m, rho)]] + [values[s][(m, rho)] for s in schemes] + [residual[(m, rho)]]
+            for m, rho in keys]
     return Result("rf_table", "Sec. 5.3.1 (table)", "Mean r_f table", fig,
                   {"thesis": {f"{m} {rho}": v for (m, rho), v in SEC5_3_1.items()},
                    "project": {s: {f"{m} {rho}": v for (m, rho), v in values[s].items()} for s in schemes}},
-                  {"table": (["mechanism", "rho", "thesis"] + [f"project_{s}" for s in schemes], rows)},
-                  {f"{m} rho = {fmt(rho)} (thesis, project polar)": (SEC5_3_1[(m, rho)], round(values["polar"][(m, rho)], 4))
-                   for m, rho in keys},
-                  ["The thesis states neither the sampling scheme nor the spring parameters of this table; the "
-                   "project's values are given under the assumptions in the title and do not reproduce it."])
+                  {"table": (["mechanism", "rho", "thesis"] + [f"project_{s}" for s in schemes]
+                             + ["residual_unweighted_polar"], rows)},
+                  {f"{m} rho = {fmt(rho)} (thesis, unweighted polar, area-weighted polar)":
+                   (SEC5_3_1[(m, rho)], round(values["unweighted_polar"][(m, rho)], 4),
+                    round(values["polar"][(m, rho)], 4)) for m, rho in keys},
+                  [f"The printed table is reproduced by an unweighted polar grid ({opts['radii']} radii from 0 to "
+                   f"rho r x {opts['angles']} angles), within {worst:.1%}; it over-weights the centre, where r_f is "
+                   "largest. The area-weighted means (polar rings, grid, random) agree with each other and are "
+                   "9-21 % lower."])

@@ -79,7 +79,7 @@ def _fmt(v: Any) -> str:
 def write_table(rows: Sequence[Row], out: Path) -> tuple[Path, Path]:
     csv_path, json_path = out / "thesis_numbers.csv", out / "thesis_numbers.json"
     keys = ["key", "ref", "quantity", "thesis", "thesis_text", "project", "difference", "tolerance", "status",
-            "corrected", "corrected_reading", "how", "tests", "assumptions"]
+            "corrected", "corrected_reading", "how", "tests", "assumptions", "beside"]
     with csv_path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(keys)
@@ -106,8 +106,9 @@ def _table_html(rows: Sequence[Row]) -> str:
             corr += f"<br><i>assumptions: {html.escape(r.assumptions)}</i>"
         tests = "<br>".join(f"<code>{html.escape(t)}</code>" for t in r.tests)
         thesis = f"{_fmt(r.thesis)}<br><small>{html.escape(r.thesis_text)}</small>"
+        beside = f"<br><small>{html.escape(r.beside)}</small>" if r.beside else ""
         body.append(f"<tr class='{cls}'><td>{html.escape(r.ref)}</td><td>{html.escape(r.quantity)}</td><td>{thesis}</td>"
-                    f"<td>{_fmt(r.project)}</td><td>{_fmt(r.difference)}</td><td>{_fmt(r.tol)}</td>"
+                    f"<td>{_fmt(r.project)}{beside}</td><td>{_fmt(r.difference)}</td><td>{_fmt(r.tol)}</td>"
                     f"<td>{html.escape(st)}</td><td>{corr}</td><td><small>{html.escape(r.how)}</small></td>"
                     f"<td><small>{tests}</small></td></tr>")
     return f"<table class='numbers'>{head}{''.join(body)}</table>"
@@ -201,7 +202,8 @@ def build_report(out_dir: str | Path = "report", quick: bool = False, names: Seq
 <p>Built {_dt.datetime.now().isoformat(timespec='seconds')} from commit {html.escape(_git_commit())} with Python
 {platform.python_version()} in {report.seconds:.0f} s{' (quick grids)' if quick else ''}. Every number and figure
 below is computed by the project's library at the thesis's parameters (r = a = 1, f_o = 1 unless a figure says
-otherwise). Units: m, N, kg, s.</p>
+otherwise; the project's own analyses workspace_limits and disturbance_margin show the robots as configured).
+Units: m, N, kg, s.</p>
 <h2 id='numbers'>The thesis's numbers beside the project's</h2>
 <p>{len(rows)} rows: {count_text}. <i>agree</i>: the printed value is reproduced within the tolerance;
 <i>known thesis error</i>: the printed equation is wrong, the project reproduces the corrected reading of

@@ -50,6 +50,7 @@ class Row:
     corrected: float | None = None
     corrected_text: str = ""
     assumptions: str = ""
+    beside: str = ""  # another value shown beside the project's (e.g. a physically meaningful variant)
 
     @property
     def difference(self) -> float:
@@ -74,7 +75,7 @@ class Row:
                 "thesis_text": self.thesis_text, "project": self.project, "difference": self.difference,
                 "tolerance": self.tol, "status": self.status, "declared": self.declared,
                 "corrected": self.corrected, "corrected_reading": self.corrected_text, "how": self.how,
-                "tests": list(self.tests), "assumptions": self.assumptions}
+                "tests": list(self.tests), "assumptions": self.assumptions, "beside": self.beside}
 
 
 ROWS: list[Callable[[], list[Row]]] = []
@@ -363,16 +364,22 @@ def eq5_3() -> Row:
 
 @row
 def sec5_3_1() -> list[Row]:
-    from .ch5 import SEC5_3_1, sec5_3_1_values
-    vals = sec5_3_1_values()
+    from .ch5 import SEC5_3_1, SEC5_3_1_SCHEME, SEC5_3_1_TOL, sec5_3_1_values
+    vals = sec5_3_1_values(**SEC5_3_1_SCHEME)
+    area = sec5_3_1_values()
     out = []
     for (mech, rho), thesis in SEC5_3_1.items():
+        v = vals[(mech, rho)]
         out.append(Row(f"sec5_3_1_{mech}_{rho}", "Sec. 5.3.1 (table)", f"mean r_f over the disk rho = {rho}, {mech} (N)",
-                       thesis, f"{thesis:.4f}", vals[(mech, rho)], 0.0, AMBIGUOUS,
-                       "disk_average_rf (polar equal-area sampling, n = 64)", (T_FS + "test_sec5_2_1_2_spool_at_least_loop_elsewhere",
-                                                                              T_RP + "test_sec5_3_1_table_is_marked_ambiguous"),
+                       thesis, f"{thesis:.4f}", v, SEC5_3_1_TOL, AGREE,
+                       "disk_average_rf, unweighted polar grid: 10 radii from 0 to rho r x 36 angles, every point "
+                       f"weighted alike (residual {v - thesis:+.4f} N, {abs(v - thesis) / thesis:.1%})",
+                       (T_FS + "test_sec5_2_1_2_spool_at_least_loop_elsewhere",
+                        T_RP + "test_sec5_3_1_table_is_an_unweighted_polar_mean"),
                        assumptions="r = 1, f_min = 0.1; spool cables in [0.1, 1]; spring-loaded f_o = 2, k = 0, "
-                                   "f_max = f_s/2 - f_min; the thesis states neither the sampling nor the spring parameters"))
+                                   "f_max = f_s/2 - f_min; the thesis does not state its sampling",
+                       beside=f"area-weighted mean (polar rings, n = 64), the physically meaningful one: "
+                              f"{area[(mech, rho)]:.4f} N"))
     return out
 
 

@@ -19,12 +19,14 @@ def check_limits(result, rng, problem):
     pts = pts[rng.choice(len(pts), size=min(40, len(pts)), replace=False)]
     box = np.array(problem.payload)
     corners = np.array(np.meshgrid(*[[-b, b] for b in box], indexing="ij")).reshape(len(box), -1).T
-    f_min = float(m.config["min_tension"])
+    f_min, f_max = float(m.config["min_tension"]), float(m.config["max_tension"])
     for f in corners:
         st = m.statics(pts, f)
-        assert np.all(st.tensions >= f_min - 1e-9)
+        assert np.all(st.tensions >= f_min - 1e-9) and np.all(st.tensions <= f_max + 1e-9)
         assert np.all(np.abs(st.actuator_forces) <= problem.max_actuator_force + 1e-9)
         assert np.all(st.spring_forces >= 0)
+        delta = m.inverse_kinematics(pts).springs
+        assert np.all(delta >= m.limits.stroke[:, 0] - 1e-12) and np.all(delta <= m.limits.stroke[:, 1] + 1e-12)
 
 
 @pytest.mark.parametrize("problem", [
@@ -43,6 +45,19 @@ def test_design_beats_the_thesis_example(problem, rng):
     assert result.best.max_actuator_force <= problem.max_actuator_force + 1e-9
     check_limits(result, rng, problem.check())
     assert "thesis example" in result.text() and result.to_dict()["design"]["preload_N"] == result.best.preload
+
+
+def test_the_design_honours_every_limit_of_the_feasibility_rule(rng):
+    """Optimised under all limits: with a 40 N cable rating and a 30 mm carriage stroke the design's
+    workspace holds no pose where a cable would exceed 40 N or a carriage leave its stroke (the
+    design used to check the lower tension bound and the actuator force only)."""
+    p = DesignProblem("planar_symmetric", (5.0, 5.0), 40.0, overrides={"max_tension": 40.0, "stroke": [0.0, 0.03]},
+                      **FAST)
+    result = design(p)
+    check_limits(result, rng, p.check())
+    free = evaluate(DesignProblem("planar_symmetric", (5.0, 5.0), 40.0).check(), result.best.preload,
+                    result.best.stiffness, n=p.final_grid)
+    assert result.best.measure < free.measure  # the two limits did remove poses
 
 
 def test_design_finds_a_strictly_better_spatial_spring():

@@ -71,13 +71,26 @@ def test_eq6_54_actuator_force_towards_a_vertex(rho, expect):
     assert fm == pytest.approx(printed.eq6_54_fm1_max(1, 1, 1, 1, 0.4, rho), rel=1e-6)
 
 
-def test_sec5_3_1_table_is_marked_ambiguous():
-    """The project's values of the Sec. 5.3.1 table, under its stated assumptions, differ from the
-    print for every sampling scheme: the row is ambiguous, not faked."""
-    from cableloop_sim.report.ch5 import SEC5_3_1, sec5_3_1_values
-    for scheme in ("polar", "grid", "random"):
-        vals = sec5_3_1_values(scheme=scheme, n=48)
-        for key, thesis in SEC5_3_1.items():
-            assert abs(vals[key] - thesis) > 0.02
-        assert vals[("spool", 0.8)] > vals[("spool", 0.9)] > vals[("spring-loaded", 0.9)]  # the printed ordering
-        assert vals[("spring-loaded", 0.8)] > vals[("spring-loaded", 0.9)]
+def test_sec5_3_1_table_is_an_unweighted_polar_mean():
+    """The table of Sec. 5.3.1 (0.6660, 0.7144 spool; 0.4749, 0.5168 loop) is an unweighted mean over a
+    polar grid of 10 radii from 0 to rho r x 36 angles (f_min = 0.1, f_o = 2, k = 0): 0.6692, 0.7172,
+    0.4834, 0.5248, within 0.4-1.8 %. Every area-weighted scheme is 9-21 % lower (the issue said 13-21 %: spool rho = 0.8 is 9-10 %), and the schemes agree
+    with each other; the disk samples are recomputed here from their definition."""
+    from cableloop_sim.analysis.force import disk_samples
+    from cableloop_sim.report.ch5 import SEC5_3_1, SEC5_3_1_SCHEME, sec5_3_1_values
+    pts, w = disk_samples(0.9, 2, "unweighted_polar", 10, angles=36)
+    r = np.round(np.linalg.norm(pts, axis=1), 12)
+    assert len(pts) == 360 and np.allclose(w, 1 / 360)
+    assert sorted(set(r)) == pytest.approx(np.linspace(0, 0.9, 10))
+    assert np.count_nonzero(r == 0) == 36  # the centre, 36 times: not an area mean
+    vals = sec5_3_1_values(**SEC5_3_1_SCHEME)
+    expect = {("spool", 0.9): 0.6692, ("spool", 0.8): 0.7172, ("spring-loaded", 0.9): 0.4834,
+              ("spring-loaded", 0.8): 0.5248}
+    for key, thesis in SEC5_3_1.items():
+        assert vals[key] == pytest.approx(expect[key], abs=5e-5)
+        assert abs(vals[key] / thesis - 1) <= 0.018
+    area = {s: sec5_3_1_values(scheme=s, n=48) for s in ("polar", "grid", "random")}
+    for key, thesis in SEC5_3_1.items():
+        for s in area:
+            assert 0.09 <= 1 - area[s][key] / thesis <= 0.215, (s, key)
+        assert max(a[key] for a in area.values()) - min(a[key] for a in area.values()) < 0.01

@@ -39,12 +39,16 @@ def test_known_errors_disagree_with_the_print_and_agree_with_the_corrected_readi
         assert r.thesis is None or abs(r.project - r.thesis) > 10 * r.tol, r.key  # the print is really off
 
 
-def test_ambiguous_rows_are_the_sec5_3_1_table_with_assumptions(rows):
-    amb = [r for r in rows if r.declared == AMBIGUOUS]
-    assert {r.key for r in amb} == {"sec5_3_1_spool_0.9", "sec5_3_1_spool_0.8", "sec5_3_1_spring-loaded_0.9",
-                                    "sec5_3_1_spring-loaded_0.8"}
-    for r in amb:
-        assert r.assumptions and math.isfinite(r.project) and r.status == AMBIGUOUS
+def test_the_sec5_3_1_table_agrees_with_its_scheme_named_and_the_area_mean_beside(rows):
+    """No row is left ambiguous: the four means of Sec. 5.3.1 agree under the unweighted polar grid,
+    named with its residual, and the area-weighted mean stands beside each (9-21 % lower)."""
+    assert not [r for r in rows if r.declared == AMBIGUOUS]
+    table = [r for r in rows if r.key.startswith("sec5_3_1_")]
+    assert len(table) == 4
+    for r in table:
+        assert r.status == AGREE and "unweighted polar grid" in r.how and "residual" in r.how
+        area = float(re.search(r"([0-9.]+) N$", r.beside).group(1))
+        assert 0.09 <= 1 - area / r.thesis <= 0.215, r.key
 
 
 def test_every_row_names_tests_that_exist(rows):
