@@ -130,11 +130,11 @@ class Violation:
         """One clause in words, e.g. ``cable a1 would need 446 N (max 100 N)``."""
         k, n, v = self.kind, self.name, self.value
         if k == "max_tension":
-            text = f"cable {n} would need {v:.4g} N (max {self.bound:g} N)"
+            text = f"cable {n} would need {v:.3g} N (max {self.bound:g} N)"
         elif k == "min_tension":
             text = f"cable {n} would go slack ({v:.3g} N, min {self.bound:g} N)"
         elif k == "actuator_force":
-            text = f"{display(n)} would need {abs(v):.4g} N (max {self.bound:g} N)"
+            text = f"{display(n)} would need {abs(v):.3g} N (max {self.bound:g} N)"
         elif k == "travel":
             text = f"{display(n)} would need to move to {v:.4g} m (travel {self.low:.4g} to {self.high:.4g} m)"
         elif k == "stroke":

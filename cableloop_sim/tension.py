@@ -211,15 +211,18 @@ def distribute(W: np.ndarray, w: np.ndarray, lo, hi, method: str = "minimum_norm
     raise ValueError(f"unknown tension distribution {method!r} (one of {', '.join(METHODS)})")
 
 
-def held_response(W: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+def held_response(W: np.ndarray, stiffness: np.ndarray, geometric: np.ndarray | None = None) -> np.ndarray:
     """Tension change per unit external force with the actuators held, (N, m, d): the cables of
-    axial stiffness k_j (N/m) stretch as the end-effector gives way, dt = -diag(k) W^T dp with
-    K dp = f, K = W diag(k) W^T (the tension-induced geometric stiffness, of order t/L against
-    EA/L, is left out). With equal stiffnesses it is -W^+, the minimum-norm correction."""
-    k = np.broadcast_to(np.asarray(stiffness, dtype=float), (W.shape[0], W.shape[2]))
+    axial stiffness k_j (N/m) stretch as the end-effector gives way by dp, dt = -diag(k) W^T dp,
+    and the cable force on P, W t, changes by -K dp + G dp (K = W diag(k) W^T; G, the geometric
+    stiffness d(W t)/dp at frozen tensions, Sec. 6.5), so that (K - G) dp = f. With equal
+    stiffnesses and G = 0 it is -W^+, the minimum-norm correction."""
+    N, d, m = W.shape
+    k = np.broadcast_to(np.asarray(stiffness, dtype=float), (N, m))
     K = np.einsum("ndm,nm,nem->nde", W, k, W)
-    Kinv = np.linalg.inv(K)
-    return -np.einsum("nm,ndm,nde->nme", k, W, Kinv)
+    if geometric is not None:
+        K = K - geometric
+    return -np.einsum("nm,ndm,nde->nme", k, W, np.linalg.inv(K))
 
 
 __all__ = ["METHODS", "DEFAULT_METHOD", "Distribution", "closed_form", "closed_form_plain", "distribute",

@@ -23,7 +23,8 @@ DISTRIBUTION_SCHEMA = {"cables": {
 
 class Redundant:
     """Mixin of the redundant families: ``_structure(P)`` gives W (N, d, m) with W t + f = 0 for
-    the physical external force f, ``_pull_stiffness(P)`` the axial stiffness of each cable."""
+    the physical external force f, ``_pull_stiffness(P)`` the axial stiffness of each cable (its
+    actuator held), ``_geometric(P, t)`` the geometric stiffness of the spans at tensions t."""
 
     tension_distribution: str
     tension_reference: float
@@ -50,4 +51,5 @@ class Redundant:
         (..., m, d): the cables' stretch takes the push (:func:`cableloop_sim.tension.held_response`)."""
         from .._arrays import unbatch
         P, single = self._poses(p)
-        return unbatch(held_response(self._structure(P), self._pull_stiffness(P)), single)
+        t = self._statics(P, self._forces(None, P.shape[0]))[0]  # the distribution's preload
+        return unbatch(held_response(self._structure(P), self._pull_stiffness(P), self._geometric(P, t)), single)

@@ -409,9 +409,19 @@ class ThreeLoopSlider(Redundant, Mechanism):
         """W = -J_x^T: loop i pulls P with -t_i u_i (2.19), W t + f_ext = 0."""
         return -self._pulls(P)[0].transpose(0, 2, 1)
 
+    def _geometric(self, P: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Both spans P A_i1, P A_i2 of loop i carry t_i."""
+        return Spans.from_points(self.anchors, P).stiffness(np.repeat(t, 2, axis=1))
+
     def _pull_stiffness(self, P: np.ndarray) -> np.ndarray:
-        """EA/L_i: a loop stretches as a whole (its pulleys let the cable slide round them)."""
-        return np.broadcast_to(float(self.config["cable_stiffness"]) / self.loop_lengths, (P.shape[0], 3))
+        """Stiffness of each loop with its slider held: EA/L_i (a loop stretches as a whole, its
+        pulleys let the cable slide round them) in series with the position servo seen through the
+        slider, servo_kp / c_i^2 (the loop's length changes by c_i d rho, Eq. 2.4)."""
+        _, _, _, c = self._state(P)
+        k_loop = float(self.config["cable_stiffness"]) / self.loop_lengths
+        with np.errstate(divide="ignore"):
+            k_servo = float(self.config["servo_kp"]) / c**2
+        return 1.0 / (1.0 / k_loop + 1.0 / k_servo)
 
     def _statics(self, P, F, floor=None):
         """J_x^T t = f_ext (2.16 with f_B = -c t): loop tensions t, slider forces f_B = -t c."""
