@@ -2,8 +2,14 @@
 
 - statics of planar_symmetric over 10^6 poses in one batch (poses/s), against a per-pose Python
   loop over 10^3 poses (the ratio is the point: same machine, same run);
-- a 201 x 201 r_f map of planar_four_spool (s).
-Targets: >= 10^6 poses/s on one core, >= 100x the loop, the map under 1 s.
+- a 201 x 201 r_f map of planar_four_spool (s);
+- the feasibility rule with every limit (issue 10) over 10^6 poses of planar_symmetric, against the
+  statics as it was before the rule (the family's model and its lower tension bound only), measured
+  in the same run: ``statics`` (the full verdict) and ``in_workspace`` (the fast check);
+- tension distributions of planar_four_spool over 10^6 poses: closed_form and reference beside
+  minimum_norm (poses/s).
+Targets: >= 10^6 poses/s on one core, >= 100x the loop, the map under 1 s, all-limit feasibility
+within 1.5x of the old statics.
 """
 from __future__ import annotations
 
@@ -43,6 +49,46 @@ def main() -> None:
     grid = footprint_grid(spool, 201)
     t_map = best_of(lambda: rf_map(spool, grid, 1.0))
     print(f"r_f map planar_four_spool 201x201: {t_map:.3f} s (target < 1 s)")
+    feasibility(mech, big)
+    distributions(rng)
+
+
+def old_statics(mech, P):
+    """What ``statics`` computed before the feasibility rule: the family's model, then only the
+    lower tension bound and the spring sign (mechanism.py before issue 10)."""
+    F = mech._forces(None, P.shape[0])
+    t, f_m, f_s = mech._statics(P, F)[:3]
+    ok = np.all(t >= 1.0 - 1e-9 * (1.0 + np.abs(t)), axis=1) & np.all(f_s >= 0, axis=1)
+    return t, f_m, f_s, ok
+
+
+def feasibility(mech, big) -> None:
+    mech.footprint.check(big, mech.name)
+    t_old = best_of(lambda: (mech.footprint.check(big, mech.name), old_statics(mech, big)))
+    t_full = best_of(lambda: mech.statics(big))
+    t_fast = best_of(lambda: mech.in_workspace(big))
+    print(f"statics before the rule (lower tension bound only), 10^6 poses: {t_old:.3f} s")
+    print(f"statics with every limit (the rule's verdict), 10^6 poses: {t_full:.3f} s = {t_full / t_old:.2f}x "
+          "(target <= 1.5x)")
+    print(f"in_workspace with every limit (fast check), 10^6 poses: {t_fast:.3f} s = {t_fast / t_old:.2f}x "
+          "(target <= 1.5x)")
+
+
+def distributions(rng) -> None:
+    from cableloop_sim.geometry import Spans
+    from cableloop_sim.tension import distribute
+    spool = load_mechanism("planar_four_spool")
+    P = rng.uniform(-0.2, 0.2, size=(1_000_000, 2))
+    F = rng.normal(scale=3.0, size=P.shape)
+    W = Spans.from_points(spool.anchors, P).unit.transpose(0, 2, 1)
+    lo, hi, t_m = spool.limits.min_tension, spool.limits.max_tension, spool.tension_reference
+    rates = {}
+    for method in ("minimum_norm", "closed_form", "reference"):
+        t = best_of(lambda: distribute(W, -F, lo, hi, method, t_m), repeat=2)
+        rates[method] = len(P) / t
+        print(f"tension distribution {method:<12} planar_four_spool, 10^6 poses: {t:.3f} s = {rates[method]:,.0f} poses/s")
+    print(f"closed_form / minimum_norm speed: {rates['closed_form'] / rates['minimum_norm']:.1f}x; "
+          f"reference / minimum_norm: {rates['reference'] / rates['minimum_norm']:.1f}x")
 
 
 if __name__ == "__main__":

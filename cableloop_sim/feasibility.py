@@ -157,20 +157,46 @@ def display(name: str) -> str:
 
 
 @dataclass(frozen=True)
-class Verdict:
-    """The rule's answer for N poses. For each limit kind (``KINDS``, those that apply):
-    ``excess[kind]`` (N,) how far the worst item is beyond its bound (<= 0: within, in the
-    quantity's unit), ``index[kind]`` which item, ``value[kind]`` its value and ``bound[kind]`` the
-    bound it is compared with. ``feasible`` (N,) is True where no limit is broken."""
+class _Detail:
+    """Per kind (those that apply): the worst item's excess beyond its bound (N,) (<= 0: within),
+    its index, value and bound, the per-item excess (N, n), and the item names."""
 
     excess: dict[str, np.ndarray]
     index: dict[str, np.ndarray]
     value: dict[str, np.ndarray]
     bound: dict[str, np.ndarray]
-    feasible: np.ndarray
-    bounds: Bounds
-    _names: dict[str, Sequence[str]] = field(default_factory=dict)
-    items: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> (N, n) > 0 where item n breaks it
+    items: dict[str, np.ndarray]
+    names: dict[str, Sequence[str]]
+
+
+class Verdict:
+    """The rule's answer for N poses (one or more checks of them, e.g. the corners of a force box).
+
+    ``feasible`` (N,) is True where no limit is broken. The details, computed on first use (the
+    planner and ``in_workspace`` need only ``feasible``): for each limit kind that applies
+    (``kinds``), ``excess[kind]`` (N,) how far the worst item is beyond its bound (<= 0: within, in
+    the quantity's unit; over several checks, the worst), ``index[kind]`` which item,
+    ``value[kind]`` its value and ``bound[kind]`` the bound it is compared with."""
+
+    def __init__(self, checks: Sequence[Loads], bounds: Bounds, feasible_mask: np.ndarray | None = None):
+        self._checks = list(checks)
+        self.bounds = bounds
+        if feasible_mask is None:
+            feasible_mask = np.logical_and.reduce([feasible(c, bounds) for c in self._checks])
+        self.feasible = np.asarray(feasible_mask, dtype=bool)
+        self._detail: _Detail | None = None
+
+    @property
+    def detail(self) -> _Detail:
+        if self._detail is None:
+            self._detail = _combine([_details(c, self.bounds) for c in self._checks])
+        return self._detail
+
+    excess = property(lambda self: self.detail.excess)
+    index = property(lambda self: self.detail.index)
+    value = property(lambda self: self.detail.value)
+    bound = property(lambda self: self.detail.bound)
+    items = property(lambda self: self.detail.items)
 
     def __len__(self) -> int:
         return int(self.feasible.shape[0])
@@ -197,12 +223,13 @@ class Verdict:
         """Every limit broken at pose i, worst item of each, in ``KINDS`` order."""
         out = []
         b = self.bounds
+        d = self.detail
         for kind in self.kinds:
-            e = float(self.excess[kind][i])
+            e = float(d.excess[kind][i])
             if e <= 0:
                 continue
-            j = int(self.index[kind][i])
-            names = self._names.get(kind, ())
+            j = int(d.index[kind][i])
+            names = d.names.get(kind, ())
             name = names[j] if j < len(names) else str(j)
             lo = hi = float("nan")
             if kind == "travel" and b.travel is not None:
@@ -212,12 +239,11 @@ class Verdict:
             elif kind == "distribution":
                 lo, hi = b.min_tension, b.max_tension
             others: tuple[str, ...] = ()
-            if kind in self.items:
-                row = self.items[kind][i]
+            if kind in d.items:
+                row = d.items[kind][i]
                 order = [int(k) for k in np.argsort(-row, kind="stable") if row[k] > 0 and k != j]
                 others = tuple(names[k] for k in order)
-            out.append(Violation(kind, name, j, float(self.value[kind][i]), float(self.bound[kind][i]), e, lo, hi,
-                                 others))
+            out.append(Violation(kind, name, j, float(d.value[kind][i]), float(d.bound[kind][i]), e, lo, hi, others))
         return out
 
     def reason(self, i: int = 0) -> str:
@@ -226,9 +252,13 @@ class Verdict:
 
     def take(self, mask: np.ndarray) -> "Verdict":
         """The verdict of a subset of the poses."""
-        pick = lambda d: {k: v[mask] for k, v in d.items()}  # noqa: E731
-        return Verdict(pick(self.excess), pick(self.index), pick(self.value), pick(self.bound),
-                       self.feasible[mask], self.bounds, self._names, pick(self.items))
+        return Verdict([_subset(c, mask) for c in self._checks], self.bounds, self.feasible[mask])
+
+
+def _subset(loads: Loads, mask: np.ndarray) -> Loads:
+    pick = lambda x: None if x is None else x[mask]  # noqa: E731
+    return Loads(pick(loads.tensions), pick(loads.actuator_forces), pick(loads.spring_forces),
+                 pick(loads.actuator_positions), pick(loads.spring_deformations), pick(loads.distributed))
 
 
 def _worst(x: np.ndarray, lo, hi) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -282,7 +312,13 @@ def feasible(loads: Loads, bounds: Bounds) -> np.ndarray:
 
 
 def judge(loads: Loads, bounds: Bounds) -> Verdict:
-    """THE feasibility rule (module docstring): every limit of ``bounds`` against ``loads``."""
+    """THE feasibility rule (module docstring): every limit of ``bounds`` against ``loads``.
+    ``feasible`` is decided at once; which limit binds, on first use of the details."""
+    return Verdict([loads], bounds)
+
+
+def _details(loads: Loads, bounds: Bounds) -> _Detail:
+    """The per-limit details of one check, compared exactly as :func:`feasible` compares."""
     excess, index, value, bound, names, items = {}, {}, {}, {}, {}, {}
 
     def add(kind: str, x: np.ndarray | None, lo, hi, item_names: Sequence[str]) -> None:
@@ -298,7 +334,7 @@ def judge(loads: Loads, bounds: Bounds) -> Verdict:
     f = loads.actuator_forces
     if f is not None and f.shape[1]:
         # |f_m| <= f_max, reported with its sign kept in ``value``
-        e, j, v, _, items["actuator_force"] = _worst(np.abs(f), None, fa)
+        e, j, _, _, items["actuator_force"] = _worst(np.abs(f), None, fa)
         rows = np.arange(f.shape[0])
         excess["actuator_force"], index["actuator_force"] = e, j
         value["actuator_force"], bound["actuator_force"] = f[rows, j], np.full(f.shape[0], fa)
@@ -310,44 +346,45 @@ def judge(loads: Loads, bounds: Bounds) -> Verdict:
     if loads.spring_forces is not None:
         add("spring_force", loads.spring_forces, 0.0, None, bounds.spring_names)
     if loads.distributed is not None:
+        # a failed distribution returns fallback tensions that break a bound: name that bound, and
+        # report the distribution itself only when no bound explains it
         N = t.shape[0]
+        explained = np.zeros(N, dtype=bool)
+        for e in excess.values():
+            explained |= e > 0
         failed = ~np.asarray(loads.distributed, dtype=bool)
-        excess["distribution"] = np.where(failed, 1.0, -1.0)
+        excess["distribution"] = np.where(failed & ~explained, 1.0, -1.0)
         index["distribution"] = np.zeros(N, dtype=int)
         value["distribution"] = np.zeros(N)
         bound["distribution"] = np.zeros(N)
-    feasible = np.ones(t.shape[0], dtype=bool)
-    for e in excess.values():
-        feasible &= ~(e > 0)
-    if "distribution" in excess:
-        # a failed distribution returns fallback tensions that break a bound: name that bound, and
-        # report the distribution itself only when no bound explains it
-        others = np.zeros(t.shape[0], dtype=bool)
-        for k, e in excess.items():
-            if k != "distribution":
-                others |= e > 0
-        excess["distribution"] = np.where(others, np.minimum(excess["distribution"], 0.0), excess["distribution"])
-    return Verdict(excess, index, value, bound, feasible, bounds, names, items)
+    return _Detail(excess, index, value, bound, items, names)
+
+
+def _combine(details: Sequence[_Detail]) -> _Detail:
+    """Several checks of the same poses: each limit at its worst check."""
+    first = details[0]
+    if len(details) == 1:
+        return first
+    excess, index, value, bound = {}, {}, {}, {}
+    for kind in first.excess:
+        E = np.stack([d.excess[kind] for d in details])
+        k = np.argmax(E, axis=0)
+        cols = np.arange(E.shape[1])
+        excess[kind] = E[k, cols]
+        index[kind] = np.stack([d.index[kind] for d in details])[k, cols]
+        value[kind] = np.stack([d.value[kind] for d in details])[k, cols]
+        bound[kind] = np.stack([d.bound[kind] for d in details])[k, cols]
+    items = {kind: np.maximum.reduce([d.items[kind] for d in details]) for kind in first.items}
+    return _Detail(excess, index, value, bound, items, first.names)
 
 
 def all_of(verdicts: Sequence[Verdict]) -> Verdict:
     """The verdict of several checks of the same poses (e.g. the corners of a force box): a pose
     is feasible if every check is, and each limit reports its worst case over the checks."""
-    first = verdicts[0]
     if len(verdicts) == 1:
-        return first
-    excess, index, value, bound = {}, {}, {}, {}
-    for kind in first.excess:
-        E = np.stack([v.excess[kind] for v in verdicts])
-        k = np.argmax(E, axis=0)
-        cols = np.arange(E.shape[1])
-        excess[kind] = E[k, cols]
-        index[kind] = np.stack([v.index[kind] for v in verdicts])[k, cols]
-        value[kind] = np.stack([v.value[kind] for v in verdicts])[k, cols]
-        bound[kind] = np.stack([v.bound[kind] for v in verdicts])[k, cols]
-    items = {kind: np.maximum.reduce([v.items[kind] for v in verdicts]) for kind in first.items}
-    feasible = np.logical_and.reduce([v.feasible for v in verdicts])
-    return Verdict(excess, index, value, bound, feasible, first.bounds, first._names, items)
+        return verdicts[0]
+    checks = [c for v in verdicts for c in v._checks]
+    return Verdict(checks, verdicts[0].bounds, np.logical_and.reduce([v.feasible for v in verdicts]))
 
 
 __all__ = ["KINDS", "LABELS", "Bounds", "Loads", "Verdict", "Violation", "all_of", "display", "feasible", "judge"]

@@ -1,0 +1,46 @@
+"""The feasibility rule in a running suite (issue 10): goals that need more than the cables or
+the sliders can give are rejected with the limit named (kinematics goal status and the monitor's
+workspace status, WARN), and a goal just inside every limit is accepted and reached."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cableloop_sim.analysis import boundary_along
+
+REACH_TOL = 1.5e-3
+
+
+@pytest.mark.parametrize("goal, cable, slider", [((0.0, -0.24), 446, 426), ((0.0, -0.22), 148, 128)])
+def test_a_goal_beyond_the_cable_and_slider_limits_is_rejected_naming_the_limit(cableloop_suite_factory, goal,
+                                                                                 cable, slider):
+    h = cableloop_suite_factory(mechanism="planar_nonsymmetric")
+    h.publish_goal(goal)
+    level, message = h.wait_for_status("cableloop_kinematics: goal", "WARN", timeout=0.2)
+    assert "rejected" in message
+    assert f"cable a1 would need {cable} N (max 100 N)" in message
+    assert f"slider 1 would need {slider} N (max 60 N)" in message
+    level, message = h.wait_for_status("workspace", "WARN", timeout=0.2)
+    assert f"cable a1 would need {cable} N (max 100 N)" in message
+    h.advance(1.0)
+    np.testing.assert_allclose(h.target(), [0.0, 0.0], atol=1e-12)  # held where it was
+
+
+def test_a_goal_just_inside_every_limit_is_accepted_and_reached(cableloop_suite_factory):
+    """Along -y the slider force limit (60 N) binds first, at y = -0.194 m (the cables then carry
+    77 N of their 100 N): a goal 1 % inside it is followed and reached within 1.5 mm. (The set-points
+    do not compensate the cables' stretch, ~4 mm at 77 N for the shipped 2e4 N line over its ~1 m
+    routing, so the line here is ten times stiffer: what is tested is that the limits hold.)"""
+    h = cableloop_suite_factory(mechanism="planar_nonsymmetric", overrides={"cable_stiffness": 2.0e5})
+    f_min = h.suite["kinematics"].limits.f_min
+    edge = boundary_along(h.mech, [0.0, -1.0], f_min=f_min)
+    goal = np.array([0.0, -0.99 * edge])
+    st = h.mech.statics(goal)
+    assert st.feasible and np.abs(st.actuator_forces).max() > 0.93 * 60.0 and st.tensions.max() > 70.0
+    assert not h.mech.statics([0.0, -1.01 * edge]).feasible
+    h.publish_goal(goal)
+    h.wait_for_status("cableloop_kinematics: goal", "OK", timeout=0.2)
+    h.wait_until(lambda: np.allclose(h.target(), goal, atol=1e-12), timeout=10.0, what="the path to end")
+    h.advance(1.0)
+    assert np.linalg.norm(h.ee_position() - goal) < REACH_TOL
+    assert h.status("workspace")[0] == "OK" and h.status("tracking")[0] == "OK"
