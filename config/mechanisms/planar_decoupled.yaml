@@ -34,6 +34,8 @@ actuators:
   max_actuator_force: 100.0  # N (|f_a| = |f_e| statically, 7.13)
   servo_kp: 2000.0           # N/m
   servo_kv: 40.0             # N s/m
+  # travel: [-0.25, 0.25]  # slider range, m (or one [low, high] per slider); default: the range the
+  #                              footprint needs: the sliders' edges [-s, s]
 simulation:
   gravity: false          # the mechanism works in a horizontal plane
   timestep: 0.001         # s

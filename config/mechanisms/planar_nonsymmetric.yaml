@@ -9,6 +9,8 @@ geometry:
 springs:
   preload: 40.0           # f_o, N
   stiffness: 0.0          # k, N/m
+  # stroke: [-0.0029, 0.1494]  # carriage deformation delta range, m (or one per spring); default: the range
+  #                            the footprint needs (exact at the pulleys) widened 2 %
 masses:
   end_effector_mass: 0.5
   actuator_mass: 0.05
@@ -22,6 +24,8 @@ actuators:
   max_actuator_force: 60.0
   servo_kp: 2000.0
   servo_kv: 40.0
+  # travel: [-0.3677, 0.3677]  # slider range, m (or one [low, high] per slider); default: the range the
+  #                              footprint needs, widened 2 %
 simulation:
   gravity: false
   timestep: 0.001

@@ -9,6 +9,8 @@ geometry:
 springs:
   preload: 40.0           # f_o, N
   stiffness: 0.0          # k, N/m
+  # stroke: [-0.3677, 0.3677]  # carriage deformation delta range, m (or one per spring); default: the range
+  #                            the footprint needs (exact at the pulleys) widened 2 %
 masses:
   end_effector_mass: 0.5
   actuator_mass: 0.05

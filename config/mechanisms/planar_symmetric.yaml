@@ -10,6 +10,8 @@ geometry:
 springs:
   preload: 40.0           # f_o at P_o (centre), N
   stiffness: 40.0         # k, N/m (kr/f_o = 0.25, well under the corner limit sqrt(2), Eq. 3.46)
+  # stroke: [-0.0015, 0.0747]  # carriage deformation delta range, m (or one per spring); default: the range
+  #                            the footprint needs (exact at the pulleys) widened 2 %
 masses:
   end_effector_mass: 0.5  # m_p, kg
   actuator_mass: 0.05     # m_m, slider, kg
@@ -23,6 +25,8 @@ actuators:
   max_actuator_force: 40.0  # N (|f_m| <= f_s/2 in the workspace, Eq. 3.43)
   servo_kp: 2000.0          # N/m
   servo_kv: 40.0            # N s/m
+  # travel: [-0.3677, 0.3677]  # slider range, m (or one [low, high] per slider); default: the range the
+  #                              footprint needs, widened 2 %
 simulation:
   gravity: false          # the thesis's mechanisms work in a horizontal plane
   timestep: 0.001         # s

@@ -39,12 +39,17 @@ masses:
 cables:
   min_tension: 1.0         # f_min: the tension distribution keeps every loop at >= this, N
   max_tension: 100.0       # loop rating, N
+  # tension_distribution: reference  # minimum_norm | closed_form | reference (default: the admissible
+  #                                    tensions closest to tension_reference; see README)
+  # tension_reference: 50.5  # t_m, N; default: the middle of [min_tension, max_tension]
   cable_stiffness: 2.0e4   # EA, N
   cable_damping: 50.0      # axial damping per unit strain rate, N s
 actuators:
   max_actuator_force: 150.0  # N (f_B = -t_i s_i^T(v_i1 + v_i2), |s_i^T(v_i1 + v_i2)| < 2)
   servo_kp: 2000.0           # N/m
   servo_kv: 40.0             # N s/m
+  # travel: [0.1756, 0.5645]  # slider range, m (or one [low, high] per slider); default: the range the
+  #                              footprint needs, widened 2 %
 simulation:
   gravity: false           # horizontal plane
   timestep: 0.001          # s

@@ -26,6 +26,9 @@ masses:
 cables:
   min_tension: 1.0         # f_min: the tension distribution keeps every loop at >= this, N
   max_tension: 100.0       # loop rating, N
+  # tension_distribution: reference  # minimum_norm | closed_form | reference (default: the admissible
+  #                                    tensions closest to tension_reference; see README)
+  # tension_reference: 50.5  # t_m, N; default: the middle of [min_tension, max_tension]
   cable_stiffness: 2.0e4   # EA, N
   cable_damping: 50.0      # axial damping per unit strain rate, N s
 actuators:

@@ -11,6 +11,9 @@ masses:
 cables:
   min_tension: 1.0
   max_tension: 20.0
+  # tension_distribution: reference  # minimum_norm | closed_form | reference (default: the admissible
+  #                                    tensions closest to tension_reference; see README)
+  # tension_reference: 10.5  # t_m, N; default: the middle of [min_tension, max_tension]
   cable_stiffness: 2.0e4
   cable_damping: 50.0
 actuators:

@@ -8,6 +8,8 @@ geometry:
 springs:
   preload: 40.0           # f_o, N
   stiffness: 0.0          # k, N/m (q_s = k/f_o; negative enlarges the workspace, Fig. 4.8)
+  # stroke: [-0.0012, 0.0634]  # carriage deformation delta range, m (or one per spring); default: the range
+  #                            the footprint needs (exact at the pulleys) widened 2 %
 masses:
   end_effector_mass: 0.5
   actuator_mass: 0.05
@@ -21,6 +23,8 @@ actuators:
   max_actuator_force: 40.0
   servo_kp: 2000.0
   servo_kv: 40.0
+  # travel: [-0.312, 0.312]  # slider range, m (or one [low, high] per slider); default: the range the
+  #                              footprint needs, widened 2 %
 simulation:
   gravity: false
   timestep: 0.001
