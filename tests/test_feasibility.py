@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from cableloop_sim import ConfigError, load_mechanism
-from cableloop_sim.analysis import boundary_along, footprint_grid, limit_map
-from cableloop_sim.feasibility import KINDS, Bounds, Loads, feasible, judge
+from cableloop_sim.analysis import boundary_along, footprint_grid
 from cableloop_sim.reference import ReferenceGenerator
 from cableloop_sim.supervision import WorkspaceCheck
 from cableloop_sim.trajectory import Limits, Rejection, VelocityTeleop, plan_move
@@ -43,6 +42,7 @@ def test_goals_the_robot_cannot_hold_are_infeasible_and_explained(nonsym, goal, 
 
 
 def test_a_moving_path_is_judged_by_its_dynamics_and_explained_while_moving():
+    from cableloop_sim.feasibility import KINDS
     """The dynamic check (ch. 6) uses the same rule: with fast limits, the inertia asks more of the
     actuators than the statics do, and the rejection says so, at a pose of the path."""
     mech = load_mechanism("planar_nonsymmetric", max_actuator_force=25.0)
@@ -121,6 +121,7 @@ def test_brute_force_every_feasible_pose_satisfies_every_limit(name, rng):
 
 def test_the_fast_check_agrees_with_the_verdict(rng):
     """``feasible`` (the planner's hot path) and ``judge`` decide alike, also exactly at a bound."""
+    from cableloop_sim.feasibility import Bounds, Loads, feasible, judge
     b = Bounds(1.0, 20.0, 40.0, np.array([[-0.3, 0.3], [-0.2, 0.25]]), np.array([[0.0, 0.05], [0.0, 0.05]]),
                ("a1", "b1", "a2", "b2"), ("slider1", "slider2"), ("spring1", "spring2"))
     N = 5000
@@ -232,6 +233,7 @@ def test_the_maps_show_the_region_each_limit_removes(nonsym):
     """At its config, planar_nonsymmetric loses poses to the lower tension bound (the thesis's
     boundary), the upper bound and the actuator force: three distinct regions, and the workspace
     is exactly what in_workspace says."""
+    from cableloop_sim.analysis import limit_map
     g = footprint_grid(nonsym, 41)
     lm = limit_map(nonsym, g)
     assert {"min_tension", "max_tension", "actuator_force"} <= set(lm.removed)

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from cableloop_sim import ConfigError, load_mechanism
-from cableloop_sim.analysis.disturbance import push_margin
-from cableloop_sim.tension import METHODS
+METHODS = ("minimum_norm", "closed_form", "reference")  # cableloop_sim.tension.METHODS
 from helpers import random_poses
 
 REDUNDANT = ["planar_four_spool", "planar_three_loop", "spatial_six_spool"]
@@ -224,6 +223,7 @@ def test_the_held_response_is_the_held_robots_equilibrium(name, rng):
 def test_the_spool_robots_preload_is_comparable_to_the_spring_loaded_ones():
     """f_o/4 = 10 N per cable of planar_symmetric (f_o = 40 N) against 10.5 N for the 4-spool by
     default; their disturbance margins at home, 18 N and 19 N, are alike too."""
+    from cableloop_sim.analysis.disturbance import push_margin
     spring = load_mechanism("planar_symmetric")
     spool = load_mechanism("planar_four_spool")
     t_spring, t_spool = spring.statics(spring.home).tensions, spool.statics(spool.home).tensions

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from cableloop_sim import load_mechanism
-from cableloop_sim.analysis.disturbance import push_margin
 from cableloop_sim.physics import Simulator
 
 
@@ -75,6 +74,7 @@ def test_the_spool_preload_survives_a_5_N_push_in_16_directions_in_simulation(na
     """The default distribution: at home the simulated robot settles with t_m in every cable, and a
     5 N push from each of 16 directions leaves every cable above min_tension, at the tensions the
     held-robot model predicts; with minimum_norm the same push slackens a cable."""
+    from cableloop_sim.analysis.disturbance import push_margin
     for method in ("reference", "minimum_norm"):
         mech = load_mechanism(name, tension_distribution=method)
         sim = Simulator(mech)
