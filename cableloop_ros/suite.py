@@ -109,6 +109,18 @@ def params_file_mechanism(path: str | os.PathLike[str]) -> tuple[str | None, dic
     return name, overrides
 
 
+def _ros_value(value: Any) -> Any:
+    """An override as a ROS parameter value: a flat list of numbers as floats (``travel=[0, 0.1]``);
+    None for what ROS parameters cannot hold (a per-slider ``travel`` is a list of lists): the
+    in-process nodes get the mechanism itself, so nothing is lost."""
+    if isinstance(value, list):
+        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+            return [float(x) for x in value]
+        if not all(isinstance(x, str) for x in value) and not all(isinstance(x, bool) for x in value):
+            return None
+    return value
+
+
 @dataclass
 class SuiteConfig:
     nodes: Sequence[str] = ("kinematics", "driver", "monitor")
@@ -197,7 +209,9 @@ class Suite:
             params["cycle_source"] = "external"
         params.update(cfg.parameters.get(kind, {}))
         kwargs: dict[str, Any] = {"context": self.context,
-                                  "parameter_overrides": [Parameter(k, value=v) for k, v in params.items()]}
+                                  "parameter_overrides": [Parameter(k, value=v) for k, v in
+                                                          ((k, _ros_value(v)) for k, v in params.items())
+                                                          if v is not None]}
         if cfg.params_file:
             kwargs["cli_args"] = ["--ros-args", "--params-file", str(cfg.params_file)]
         return kwargs
