@@ -44,3 +44,17 @@ def test_a_goal_just_inside_every_limit_is_accepted_and_reached(cableloop_suite_
     h.advance(1.0)
     assert np.linalg.norm(h.ee_position() - goal) < REACH_TOL
     assert h.status("workspace")[0] == "OK" and h.status("tracking")[0] == "OK"
+
+
+def test_per_slider_travel_and_stroke_reach_every_node(cableloop_suite_factory):
+    """Overrides ROS parameters cannot carry (a list of ranges) still configure every node's robot."""
+    h = cableloop_suite_factory(mechanism="planar_nonsymmetric",
+                                overrides={"travel": [-0.2, 0.2], "stroke": [[0, 0.1], [0, 0.12]]})
+    for kind in ("kinematics", "driver", "monitor"):
+        np.testing.assert_allclose(h.suite[kind].mech.limits.stroke, [[0, 0.1], [0, 0.12]])
+        np.testing.assert_allclose(h.suite[kind].mech.limits.travel, [[-0.2, 0.2], [-0.2, 0.2]])
+    h.publish_goal([0.2, -0.2])  # slider 1 would travel 0.283 m: only the travel forbids it
+    level, message = h.wait_for_status("cableloop_kinematics: goal", "WARN", timeout=0.2)
+    assert "slider 1 would need to move to 0.2828 m (travel -0.2 to 0.2 m)" in message
+    h.publish_goal([0.12, -0.12])
+    h.wait_for_status("cableloop_kinematics: goal", "OK", timeout=0.2)
