@@ -58,7 +58,8 @@ class Bounds:
     cable_names: tuple[str, ...]
     actuator_names: tuple[str, ...]
     spring_names: tuple[str, ...] = ()
-    _stacked: dict = field(default_factory=dict, compare=False, repr=False)  # cache of :meth:`stacked`
+    # cache of :meth:`stacked`, per instance (init=False: ``replace`` in :meth:`with_floor` starts a new one)
+    _stacked: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def stacked(self, springs: bool) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) of every quantity :func:`feasible` checks in one row, in the order

@@ -165,6 +165,18 @@ def test_default_travel_and_stroke_remove_no_pose_of_the_footprint(name):
         assert np.all(x.min(axis=0) - r[:, 0] <= 0.025 * span) and np.all(r[:, 1] - x.max(axis=0) <= 0.025 * span)
 
 
+def test_a_floor_given_per_call_is_the_floor_used_whatever_came_before():
+    """f_min=0 and the config's 1 N judge the same pose differently, in either order (the rule's
+    bounds are cached per floor)."""
+    mech = load_mechanism("planar_symmetric", stiffness=0.0, preload=10.0)
+    p = np.array([0.24, 0.0])
+    t = mech.statics(p, f_min=0.0).tensions
+    assert 0.0 < t.min() < 1.0  # between the two floors
+    for _ in range(2):
+        assert not mech.in_workspace(p) and mech.in_workspace(p, f_min=0.0)
+        assert mech.in_workspace(p, f_min=0.0) and not mech.in_workspace(p)
+
+
 # ----------------------------------------------------------------------------- config keys
 def test_travel_and_stroke_are_config_keys_with_clear_errors(tmp_path):
     m = load_mechanism("planar_symmetric", travel=[-0.1, 0.2], stroke=[[0.0, 0.03], [0.0, 0.04]])

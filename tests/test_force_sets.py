@@ -122,7 +122,7 @@ def test_spool_infeasible_force_is_reported_not_hidden():
 
 
 def test_rf_zero_outside_the_static_workspace():
-    mech = load_mechanism("planar_symmetric", half_side=1.0, preload=1.0, stiffness=10.0)  # kr/f_o = 10
+    mech = load_mechanism("planar_symmetric", half_side=1.0, preload=1.0, stiffness=10.0, min_tension=0.0)  # kr/f_o = 10
     corner = np.array([-0.95, -0.95])
     assert not mech.in_workspace(corner)
     assert mech.max_isotropic_force(corner, 0.0) == 0.0

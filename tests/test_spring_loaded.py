@@ -289,9 +289,9 @@ def test_eq4_32_whole_axis_below_the_threshold():
     xs = np.linspace(-0.999, -0.6, 4000)
     q_min = min(cf.eq4_32_qs(x) for x in xs)
     assert q_min == pytest.approx(-1.464435, abs=1e-5)
-    inside = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=q_min - 0.01)
+    inside = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=q_min - 0.01, min_tension=0.0)
     assert boundary_along(inside, [-1.0, 0.0, 0.0]) == pytest.approx(1.0, abs=1e-9)
-    outside = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=q_min + 0.01)
+    outside = load_mechanism("spatial_symmetric", circumradius=1.0, preload=1.0, stiffness=q_min + 0.01, min_tension=0.0)
     assert boundary_along(outside, [-1.0, 0.0, 0.0]) < 0.99
 
 

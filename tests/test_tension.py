@@ -157,6 +157,7 @@ def test_the_default_keeps_a_preload_and_survives_a_5_N_push_in_16_directions(na
     """At home the default distribution holds t_m (the middle of the window) in every cable, and a
     5 N push from any of 16 directions, taken by the held robot's cables, leaves every one above
     min_tension; the minimum-norm distribution sits on the floor and slackens under the same push."""
+    from cableloop_sim.analysis.disturbance import push_margin
     mech = load_mechanism(name)
     b = mech.limits
     assert mech.tension_distribution == "reference"
