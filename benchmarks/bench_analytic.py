@@ -62,16 +62,27 @@ def old_statics(mech, P):
     return t, f_m, f_s, ok
 
 
+def interleaved(fns: dict, repeat: int = 4) -> dict:
+    """Best CPU time (process_time: what this process used, robust to other load on a shared
+    machine) of each function, the functions run in turn ``repeat`` times so that all of them see
+    the same conditions."""
+    best = {k: float("inf") for k in fns}
+    for _ in range(repeat):
+        for k, fn in fns.items():
+            t0 = time.process_time()
+            fn()
+            best[k] = min(best[k], time.process_time() - t0)
+    return best
+
+
 def feasibility(mech, big) -> None:
-    mech.footprint.check(big, mech.name)
-    t_old = best_of(lambda: (mech.footprint.check(big, mech.name), old_statics(mech, big)))
-    t_full = best_of(lambda: mech.statics(big))
-    t_fast = best_of(lambda: mech.in_workspace(big))
-    print(f"statics before the rule (lower tension bound only), 10^6 poses: {t_old:.3f} s")
-    print(f"statics with every limit (the rule's verdict), 10^6 poses: {t_full:.3f} s = {t_full / t_old:.2f}x "
-          "(target <= 1.5x)")
-    print(f"in_workspace with every limit (fast check), 10^6 poses: {t_fast:.3f} s = {t_fast / t_old:.2f}x "
-          "(target <= 1.5x)")
+    t = interleaved({"old": lambda: (mech.footprint.check(big, mech.name), old_statics(mech, big)),
+                     "full": lambda: mech.statics(big), "fast": lambda: mech.in_workspace(big)})
+    print(f"statics before the rule (lower tension bound only), 10^6 poses: {t['old']:.3f} s CPU")
+    print(f"statics with every limit (the rule's verdict), 10^6 poses: {t['full']:.3f} s CPU = "
+          f"{t['full'] / t['old']:.2f}x (target <= 1.5x)")
+    print(f"in_workspace with every limit (fast check), 10^6 poses: {t['fast']:.3f} s CPU = "
+          f"{t['fast'] / t['old']:.2f}x (target <= 1.5x)")
 
 
 def distributions(rng) -> None:
@@ -82,11 +93,13 @@ def distributions(rng) -> None:
     F = rng.normal(scale=3.0, size=P.shape)
     W = Spans.from_points(spool.anchors, P).unit.transpose(0, 2, 1)
     lo, hi, t_m = spool.limits.min_tension, spool.limits.max_tension, spool.tension_reference
+    t = interleaved({m: (lambda m=m: distribute(W, -F, lo, hi, m, t_m))
+                     for m in ("minimum_norm", "closed_form", "reference")}, repeat=2)
     rates = {}
-    for method in ("minimum_norm", "closed_form", "reference"):
-        t = best_of(lambda: distribute(W, -F, lo, hi, method, t_m), repeat=2)
-        rates[method] = len(P) / t
-        print(f"tension distribution {method:<12} planar_four_spool, 10^6 poses: {t:.3f} s = {rates[method]:,.0f} poses/s")
+    for method, secs in t.items():
+        rates[method] = len(P) / secs
+        print(f"tension distribution {method:<12} planar_four_spool, 10^6 poses: {secs:.3f} s CPU = "
+              f"{rates[method]:,.0f} poses/s")
     print(f"closed_form / minimum_norm speed: {rates['closed_form'] / rates['minimum_norm']:.1f}x; "
           f"reference / minimum_norm: {rates['reference'] / rates['minimum_norm']:.1f}x")
 

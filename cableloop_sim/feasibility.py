@@ -40,8 +40,14 @@ LABELS: dict[str, str] = {
     "spring_force": "spring would push", "distribution": "no tension distribution",
 }
 
-#: Relative rounding allowance: a quantity exactly at its bound is within it.
+#: Rounding allowance: a quantity is within a bound b unless beyond it by more than RTOL (1 + |b|)
+#: (a tension exactly at min_tension, a pose exactly at a default range's end, are within).
 RTOL = 1e-12
+
+
+def _widen(bound, side: float):
+    """The bound moved out by the rounding allowance (side -1 for a lower bound, +1 for an upper)."""
+    return bound + side * RTOL * (1.0 + np.abs(bound))
 
 
 @dataclass(frozen=True)
@@ -58,30 +64,6 @@ class Bounds:
     cable_names: tuple[str, ...]
     actuator_names: tuple[str, ...]
     spring_names: tuple[str, ...] = ()
-    # cache of :meth:`stacked`, per instance (init=False: ``replace`` in :meth:`with_floor` starts a new one)
-    _stacked: dict = field(default_factory=dict, init=False, compare=False, repr=False)
-
-    def stacked(self, springs: bool) -> tuple[np.ndarray, np.ndarray]:
-        """(low, high) of every quantity :func:`feasible` checks in one row, in the order
-        tensions, |actuator forces|, spring deformations (stroke), actuator positions (travel),
-        spring forces (if ``springs``)."""
-        key = bool(springs)
-        if key not in self._stacked:
-            m, a, s = len(self.cable_names), len(self.actuator_names), len(self.spring_names)
-            lo = [np.full(m, self.min_tension), np.full(a, -np.inf)]
-            hi = [np.full(m, self.max_tension), np.full(a, self.max_actuator_force)]
-            if self.stroke is not None:
-                lo.append(self.stroke[:, 0])
-                hi.append(self.stroke[:, 1])
-            if self.travel is not None:
-                lo.append(self.travel[:, 0])
-                hi.append(self.travel[:, 1])
-            if springs:
-                lo.append(np.zeros(s))
-                hi.append(np.full(s, np.inf))
-            self._stacked[key] = (np.concatenate(lo), np.concatenate(hi))
-        return self._stacked[key]
-
     def with_floor(self, f_min: float | None) -> "Bounds":
         """The same limits with another tension floor (None: unchanged)."""
         if f_min is None or float(f_min) == self.min_tension:
@@ -264,52 +246,63 @@ def _subset(loads: Loads, mask: np.ndarray) -> Loads:
 
 def _worst(x: np.ndarray, lo, hi) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(excess, index, value, bound) of the item furthest outside [lo, hi] per row of x (N, n)
-    (lo or hi None: one-sided; scalars or (n,) arrays), and the per-item excess beyond the rounding
-    allowance (N, n) (> 0: broken). ``excess`` is the plain distance beyond the bound where it is
-    broken, else <= 0."""
-    if lo is None:
-        d = x - hi
-    elif hi is None:
-        d = lo - x
-    else:
-        d = np.maximum(lo - x, x - hi)
-    e = d - RTOL * (1.0 + np.abs(x))
+    (lo or hi None: one-sided; scalars or (n,) arrays), and the per-item margin beyond the widened
+    bounds (N, n) (> 0: broken, exactly where :func:`feasible` says so). ``excess`` is the plain
+    distance beyond the bound where it is broken, else <= 0."""
+    parts = []
+    if lo is not None:
+        parts.append((_widen(np.asarray(lo, dtype=float), -1.0) - x, lo, -1.0))
+    if hi is not None:
+        parts.append((x - _widen(np.asarray(hi, dtype=float), 1.0), hi, 1.0))
+    e = parts[0][0] if len(parts) == 1 else np.maximum(parts[0][0], parts[1][0])
     j = e.argmax(axis=1)
     rows = np.arange(x.shape[0])
-    ej, dj, xj = e[rows, j], d[rows, j], x[rows, j]
-    excess = np.where(ej > 0, dj, np.minimum(dj, 0.0))
+    ej, xj = e[rows, j], x[rows, j]
 
     def at(b):
-        return np.full(j.shape, float(b)) if np.ndim(b) == 0 else np.asarray(b)[j]
-    if hi is None:
-        bound = at(lo)
-    elif lo is None:
-        bound = at(hi)
+        return np.full(j.shape, float(b)) if np.ndim(b) == 0 else np.asarray(b, dtype=float)[j]
+    if len(parts) == 1:
+        bound = at(parts[0][1])
+        side = parts[0][2]
     else:
         lo_j, hi_j = at(lo), at(hi)
-        bound = np.where(xj < 0.5 * (lo_j + hi_j), lo_j, hi_j)
+        low = parts[0][0][rows, j] >= parts[1][0][rows, j]
+        bound = np.where(low, lo_j, hi_j)
+        side = np.where(low, -1.0, 1.0)
+    plain = (xj - bound) * side  # distance beyond the bound (> 0 outside)
+    excess = np.where(ej > 0, np.maximum(plain, np.finfo(float).tiny), np.minimum(plain, 0.0))
     return excess, j, xj, bound, e
+
+
+def _broken(x: np.ndarray | None, lo_w, hi_w):
+    """(N,) any item of x below lo_w or above hi_w (the widened bounds), without float temporaries."""
+    out = False
+    if lo_w is not None:
+        out = np.any(x < lo_w, axis=1)
+    if hi_w is not None:
+        out = out | np.any(x > hi_w, axis=1)
+    return out
 
 
 def feasible(loads: Loads, bounds: Bounds) -> np.ndarray:
     """(N,) the rule's ``Verdict.feasible`` alone, without the details (the planner's hot path):
-    every quantity in one row against :meth:`Bounds.stacked`, compared exactly as :func:`judge`
-    compares them (x beyond a bound by more than RTOL (1 + |x|)), so the two always agree."""
-    parts = [loads.tensions, np.abs(loads.actuator_forces)]
-    if bounds.stroke is not None:
-        parts.append(loads.spring_deformations)
-    if bounds.travel is not None:
-        parts.append(loads.actuator_positions)
-    springs = loads.spring_forces is not None
-    if springs:
-        parts.append(loads.spring_forces)
-    X = np.concatenate(parts, axis=1)
-    lo, hi = bounds.stacked(springs)
-    tol = RTOL * (1.0 + np.abs(X))
-    ok = ~np.any(((lo - X) - tol > 0) | ((X - hi) - tol > 0), axis=1)
+    the same comparisons with the same widened bounds as :func:`judge`, so the two always agree."""
+    b = bounds
+    t = loads.tensions
+    bad = _broken(t, _widen(b.min_tension, -1.0), _widen(b.max_tension, 1.0))
+    f = loads.actuator_forces
+    if f is not None and f.shape[1]:
+        fa = _widen(b.max_actuator_force, 1.0)
+        bad = bad | _broken(f, -fa, fa)  # |f| > fa_w, decided as np.abs(f) > fa_w is
+    if b.stroke is not None and loads.spring_deformations is not None:
+        bad = bad | _broken(loads.spring_deformations, _widen(b.stroke[:, 0], -1.0), _widen(b.stroke[:, 1], 1.0))
+    if b.travel is not None and loads.actuator_positions is not None:
+        bad = bad | _broken(loads.actuator_positions, _widen(b.travel[:, 0], -1.0), _widen(b.travel[:, 1], 1.0))
+    if loads.spring_forces is not None and loads.spring_forces.shape[1]:
+        bad = bad | _broken(loads.spring_forces, _widen(0.0, -1.0), None)
     if loads.distributed is not None:
-        ok &= np.asarray(loads.distributed, dtype=bool)
-    return ok
+        bad = bad | ~np.asarray(loads.distributed, dtype=bool)
+    return np.broadcast_to(~np.asarray(bad, dtype=bool), (t.shape[0],)).copy()
 
 
 def judge(loads: Loads, bounds: Bounds) -> Verdict:
