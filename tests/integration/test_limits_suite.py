@@ -58,3 +58,21 @@ def test_per_slider_travel_and_stroke_reach_every_node(cableloop_suite_factory):
     assert "slider 1 would need to move to 0.2828 m (travel -0.2 to 0.2 m)" in message
     h.publish_goal([0.12, -0.12])
     h.wait_for_status("cableloop_kinematics: goal", "OK", timeout=0.2)
+
+
+def test_a_goal_beyond_the_limits_is_clamped_to_the_nearest_feasible_point_when_asked(cableloop_suite_factory):
+    """out_of_workspace: clamp, and the goal that needs 446 N: the node follows the nearest feasible
+    point along the path (where the slider force reaches 60 N), and says which limit it clamped for."""
+    h = cableloop_suite_factory(mechanism="planar_nonsymmetric", parameters={"kinematics": {"out_of_workspace": "clamp"}})
+    h.publish_goal([0.0, -0.24])
+    level, message = h.wait_for_status("cableloop_kinematics: goal", "WARN", timeout=0.2)
+    assert "nearest feasible point" in message and "cable a1 would need 446 N (max 100 N)" in message
+    level, message = h.wait_for_status("workspace", "WARN", timeout=0.2)
+    assert "clamped" in message
+    f_min = h.suite["kinematics"].limits.f_min
+    edge = boundary_along(h.mech, [0.0, -1.0], f_min=f_min)
+    assert edge < 0.2  # the actuator force binds well before the footprint's edge (0.25 m)
+    h.wait_until(lambda: abs(h.target()[1] + edge) < 1e-5, timeout=10.0, what="the clamped path to end")
+    x = h.target()
+    assert abs(x[0]) < 1e-9 and h.mech.in_workspace(x, f_min=f_min)
+    assert h.mech.feasibility(x - [0.0, 2e-4], f_min=f_min).violated("actuator_force")[0]
