@@ -17,7 +17,11 @@ from msgs_py.diagnostics import diagnostic_array, diagnostic_status
 #: Contract section 1: flat mechanism overrides accepted as ROS parameters by every node.
 OVERRIDE_NAMES = ("half_side", "half_width", "half_height", "circumradius", "preload", "stiffness",
                   "end_effector_mass", "actuator_mass", "carriage_mass", "min_tension", "max_tension",
-                  "max_actuator_force", "cable_stiffness", "cable_damping", "gravity")
+                  "max_actuator_force", "cable_stiffness", "cable_damping", "gravity",
+                  # issue 10: the redundant robots' tension distribution, the sliders' travel and the
+                  # carriages' stroke (one [low, high] for all: a ROS parameter holds no list of
+                  # ranges, a per-slider range belongs in the mechanism's YAML)
+                  "tension_distribution", "tension_reference", "travel", "stroke")
 
 
 def guarded(callback: Callable[..., Any]) -> Callable[..., Any]:

@@ -76,3 +76,33 @@ def test_a_goal_beyond_the_limits_is_clamped_to_the_nearest_feasible_point_when_
     x = h.target()
     assert abs(x[0]) < 1e-9 and h.mech.in_workspace(x, f_min=f_min)
     assert h.mech.feasibility(x - [0.0, 2e-4], f_min=f_min).violated("actuator_force")[0]
+
+
+def test_the_new_limit_and_distribution_keys_are_ros_parameters(tmp_path, domain_id):
+    """tension_distribution, tension_reference, travel and stroke are flat overrides like the others
+    (contract section 1): as ROS parameters of a standalone node, and in a parameter file's '/**'."""
+    import rclpy
+    from cableloop_ros.kinematics_node import KinematicsNode
+    from cableloop_ros.node_base import node_parameters
+    from cableloop_ros.suite import Suite, SuiteConfig
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    try:
+        node = KinematicsNode(context=context, parameter_overrides=node_parameters(
+            {"mechanism": "planar_four_spool", "tension_distribution": "closed_form", "tension_reference": 6.0}))
+        assert node.mech.tension_distribution == "closed_form" and node.mech.tension_reference == 6.0
+        node.destroy_node()
+        node = KinematicsNode(context=context, parameter_overrides=node_parameters(
+            {"mechanism": "planar_symmetric", "travel": [-0.2, 0.2], "stroke": [0.0, 0.05]}))
+        np.testing.assert_allclose(node.mech.limits.travel, [[-0.2, 0.2]] * 2)
+        np.testing.assert_allclose(node.mech.limits.stroke, [[0.0, 0.05]] * 2)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+    path = tmp_path / "params.yaml"
+    path.write_text("/**:\n  ros__parameters:\n    mechanism: planar_three_loop\n"
+                    "    tension_distribution: minimum_norm\n    travel: [0.3, 0.8]\n")  # rho, home 0.5 m
+    with Suite(SuiteConfig(params_file=str(path), mode="lockstep")) as suite:
+        for kind in ("kinematics", "driver", "monitor"):
+            assert suite[kind].mech.tension_distribution == "minimum_norm"
+            np.testing.assert_allclose(suite[kind].mech.limits.travel, [[0.3, 0.8]] * 3)
