@@ -66,6 +66,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..mechanism import GRAVITY, Mechanism
+from . import stops
 
 #: The cables' force range upper bound, N: no breaking strength is modelled.
 CABLE_FORCE_MAX = 1e12
@@ -270,6 +271,8 @@ class ModelBuilder:
         #: passive guides (not servos, not springs) that follow P rigidly as q = row . p
         self.passive: dict[str, np.ndarray] = {}
         self.notes: list[str] = []
+        self.stop_joints: list[str] = []  # guides with hard stops (travel, stroke; physics/stops.py)
+        self.frame_tendons: list[str] = []  # the end-effector's frame stops
         self._sites: set[str] = set()
         #: the overview camera looks along -camera_direction at the model's bounding sphere
         self.camera_direction = np.array([0.2, -0.75, 0.65])
@@ -336,12 +339,15 @@ class ModelBuilder:
         return guide.travel + self.clearance
 
     def guide(self, name: str, origin: Any, axis: Any, mass: float, travel: float, kind: str,
-              home: float = 0.0, rail: tuple[float, float] | None = None) -> Guide:
+              home: float = 0.0, rail: tuple[float, float] | None = None,
+              limits: tuple[float, float] | None = None) -> Guide:
         """A body on a slide joint through ``origin`` (q = 0) along ``axis``, at q = ``home`` in
         the reference configuration (the joint's ``ref``, so that qpos0 is the reference pose);
-        a rail is drawn over ``rail`` = (q_lo, q_hi) (default +-(travel + clearance/2)), and its
-        ends are the joint's hard stops (range; the guide pulleys sit a further clearance/2
-        beyond, so a cable segment never shrinks to nothing). A massless guide gets
+        a rail is drawn over ``rail`` = (q_lo, q_hi) (default +-(travel + clearance/2)), and the
+        joint has hard stops (:mod:`.stops`): at ``limits`` = (q_lo, q_hi) when the config gives the
+        guide's travel/stroke (``travel`` is widened to reach them), else at the rail's ends (the
+        guide pulleys sit a further clearance/2 beyond, so a cable segment never shrinks to
+        nothing). A massless guide gets
         1e-4 m_p so that MuJoCo can integrate it. Gravity is compensated on guides
         (``gravcomp``): as in the analytic model, only the end-effector has weight."""
         mj = self.mj
@@ -352,14 +358,13 @@ class ModelBuilder:
         body = self.spec.worldbody.add_body(name=name, pos=origin + home * axis, mass=mass,
                                             inertia=[1e-6 * mass * self.scale**2] * 3, gravcomp=1.0)
         body.explicitinertial = True
-        lo, hi = (-travel - 0.5 * self.clearance, travel + 0.5 * self.clearance) if rail is None else rail
         joint = body.add_joint(name=name, type=mj.mjtJoint.mjJNT_SLIDE, axis=axis, ref=float(home))
-        # the rail's ends are hard stops (a slider's travel, a spring's stroke), as stiff as the
-        # step resolves (MuJoCo's smallest recommended time constant, two steps, critically
-        # damped); outside the workspace's needs, so inactive while the robot works
-        joint.limited = mj.mjtLimited.mjLIMITED_TRUE
-        joint.range = [float(lo), float(hi)]
-        joint.solref_limit = [STOP_TIMECONST_STEPS * self.timestep, 1.0]
+        if limits is not None:  # the configured travel/stroke (``limits``: q range)
+            travel = stops.reach(limits, travel, home)
+        lo, hi = (-travel - 0.5 * self.clearance, travel + 0.5 * self.clearance) if rail is None else rail
+        # hard stops, as stiff as the step resolves; outside the workspace's needs by default,
+        # so inactive while the robot works
+        stops.limit_joint(self, joint, *(limits if limits is not None else (lo, hi)))
         half = 0.025 * self.scale
         body.add_geom(name=name, type=mj.mjtGeom.mjGEOM_BOX, size=[half, half, half],
                       rgba=COLOURS["carriage" if kind == "carriage" else "slider"], contype=0,
@@ -484,6 +489,7 @@ class ModelBuilder:
                     for site in branch:
                         span.wrap_site(site)
                 span.rgba = COLOURS["span"]
+        stops.frame(self)  # before the sensors: each stop has a reaction sensor
         sensors = self._sensors()
         self._camera()
         model = spec.compile()  # a first compile for the tendon lengths at qpos0
@@ -556,6 +562,7 @@ class ModelBuilder:
         out["cable_lengths"] = [f"span_{c.name}" if c.span is not None else f"length_{c.name}" for c in self.cables]
         for field in ("spring_deformations", "spring_forces", "span_lengths"):
             out.setdefault(field, [])
+        stops.sensors(self)  # reactions of the hard stops (Simulator.frame_reaction, stop_forces)
         return out
 
     def _camera(self, fovy: float = 45.0) -> None:

@@ -34,6 +34,8 @@ actuators:
   max_actuator_force: 100.0  # N (|f_a| = |f_e| statically, 7.13)
   servo_kp: 1.0e6           # N/m: far stiffer than the cables, which set the robot's stiffness
   servo_kv: 180.0           # N s/m: under 2 m_slider / timestep (stable while the force saturates), zeta ~ 0.4-0.6 on kp
+  # travel: [-0.25, 0.25]  # slider range, m (or one [low, high] per slider); default: the range the
+  #                              footprint needs: the sliders' edges [-s, s]
 simulation:
   gravity: false          # the mechanism works in a horizontal plane
   timestep: 0.0005        # s: stable with the stiff servo and the light carriages (Simulator.notes)

@@ -39,6 +39,9 @@ masses:
 cables:
   min_tension: 1.0         # f_min: the tension distribution keeps every loop at >= this, N
   max_tension: 100.0       # loop rating, N
+  # tension_distribution: reference  # minimum_norm | closed_form | reference (default: the admissible
+  #                                    tensions closest to tension_reference; see README)
+  # tension_reference: 50.5  # t_m, N; default: the middle of [min_tension, max_tension]
   cable_stiffness: 2.0e4   # EA, N
   cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
@@ -47,6 +50,8 @@ actuators:
                              # keeps the internal tension its set-points imply (rigid IK: 40-80 % of the
                              # model's 1 N minimum away from home), not the feed-forward one; see the README
   servo_kv: 40.0              # N s/m
+  # travel: [0.1756, 0.5645]  # slider range, m (or one [low, high] per slider); default: the range the
+  #                              footprint needs, widened 2 %
 simulation:
   gravity: false           # horizontal plane
   timestep: 0.001         # s

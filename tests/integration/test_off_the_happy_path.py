@@ -261,6 +261,10 @@ def test_the_driver_survives_a_diverging_simulation(cableloop_suite_factory, mec
     h = cableloop_suite_factory(mechanism=mechanism, parameters={"driver": {"max_disturbance": 1e9}})
     h.advance(0.05)
     t0 = h.now()
+    # The frame stops now hold even a 1e8 N push (the frame is solid), so the physics is made to
+    # diverge directly: the state a numerical blow-up leaves (MuJoCo resets and warns).
+    drv = h.suite["driver"]
+    drv.sim.data.qvel[:] = 1e30
     h.publish_disturbance([1e8] + [0.0] * (h.mech.dof - 1))
     h.advance(0.2)
     assert h.now() > t0 + 0.15

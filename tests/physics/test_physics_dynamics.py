@@ -59,6 +59,9 @@ def sinusoid(sim, direction, amplitude, omega) -> Run:
     return Run(first, low, dyn.tensions[steady].min(axis=0), negative)
 
 
+#: Fraction of the closed forms' amplitude simulated (the frame stops sit 0.1 % inside the footprint).
+INSIDE_THE_FRAME = 0.98
+
 CASES = {
     "planar_edge_normal_6_22": ("planar_symmetric", lambda m: ([1, 0], m.half_width,
                                 cf.eq6_22_omega_max(m.preload, m.end_effector_mass, m.half_width))),
@@ -78,6 +81,11 @@ def test_no_cable_slackens_below_omega_max_and_one_does_above(case, simulator):
     assert mech.carriage_mass <= 0.01 * mech.end_effector_mass
     # the closed form is the model's own slack frequency
     assert mech.max_trajectory_frequency(direction, amplitude) == pytest.approx(w_max, rel=2e-3)
+    # The closed forms take the amplitude to the footprint's edge, where the simulated robot's
+    # frame stops are (issue 9: the frame is solid); the simulation runs just inside them, at
+    # the model's omega_max for that amplitude.
+    amplitude *= INSIDE_THE_FRAME
+    w_max = mech.max_trajectory_frequency(direction, amplitude)
 
     below = sinusoid(sim, direction, amplitude, 0.9 * w_max)
     print(f"{case}: 0.9 w_max: simulated min tensions {np.round(below.steady_min, 3)}, model {np.round(below.model_min, 3)}")
