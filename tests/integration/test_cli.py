@@ -133,8 +133,16 @@ def test_teleop_in_a_terminal_publishes_twists_from_keys(cableloop_suite_factory
                     output += os.read(master, 4096)
                 except OSError:
                     return
+    def read_until(text: bytes, timeout: float) -> None:
+        end = time.monotonic() + timeout
+        while text not in output and time.monotonic() < end and proc.poll() is None:
+            read_for(0.1)
     try:
-        read_for(4.0)
+        # keys typed before teleop puts the terminal in cbreak mode are discarded by it (as in a
+        # real terminal), and its start-up takes seconds on a loaded host: type once the key
+        # help, printed after the terminal is set up, is there
+        read_until(b"w/s", 90.0)
+        read_for(0.5)
         start = h.target().copy()
         os.write(master, b"d")  # +x
         read_for(1.5)
