@@ -1,7 +1,7 @@
 """The ``cableloop`` command line (contract section 4).
 
     cableloop run [--mechanism NAME|PATH] [--params FILE] [--goals circle|square|FILE.csv|none]
-                  [--duration S] [--bag DIR | --no-bag] [--real-time | --fast]
+                  [--duration S] [--bag DIR | --no-bag] [--real-time | --fast] [--as-built FILE]
     cableloop teleop [--mechanism ...] [--attach]     keyboard -> /cableloop/goal_twist
     cableloop goal X Y [Z]                            one goal to a running suite
     cableloop replay BAG ... | bag info BAG | bag export BAG --csv DIR
@@ -20,6 +20,7 @@ import time
 from typing import Any, Sequence
 
 from cableloop_sim import CableloopError, __version__
+from cableloop_sim.as_built import AsBuiltError
 from cableloop_sim.config import parse_overrides
 
 from .cli_common import (USAGE_EXIT, Parser, UsageError, add_domain_option, add_suite_options,
@@ -52,7 +53,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=params, mode=mode, domain_id=domain_id(args), bag_dir=args.bag,
                               run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)},
-                              recording=recording))
+                              recording=recording, as_built=args.as_built))
     mech = suite.mech
     source = goal_sources.make_source(mech, args.goals, 0.0) if _reads_file(args.goals) else None
     install_signal_handlers(suite)  # before start: a signal while starting still ends in a summary
@@ -69,7 +70,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         suite.add_node(feeder)
         suite.add_node(probe)
         duration = args.duration if args.duration is not None else (feeder.end_s + 2.0 if feeder.end_s else 10.0)
-        print(f"cableloop run: {mech.name}, goals {args.goals}, {duration:.1f} s of simulation, mode {mode}, "
+        built = "" if args.as_built is None else f" (simulated as built: {args.as_built})"
+        print(f"cableloop run: {mech.name}{built}, goals {args.goals}, {duration:.1f} s of simulation, mode {mode}, "
               f"domain {suite.domain_id}" + ("" if args.no_bag else f", recording to {suite.bag_path}"), flush=True)
         if mode == "lockstep":
             suite.before_cycle(feeder.hook(suite))
@@ -230,7 +232,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return USAGE_EXIT
     except CableloopError as exc:
         print(f"cableloop {args.command}: error: {exc}", file=sys.stderr)
-        return 1
+        return USAGE_EXIT if isinstance(exc, AsBuiltError) else 1  # an as-built file is part of the command line
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:  # `cableloop ... | head`: the reader left; no traceback at exit either

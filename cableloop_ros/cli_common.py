@@ -102,6 +102,9 @@ def add_suite_options(p: argparse.ArgumentParser) -> None:
                                                "(default bags/; -o names the bag itself)")
     p.add_argument("--no-bag", action="store_true", help="do not record (and write no file)")
     p.add_argument("--run-id", help="name of the bag directory (default run_<date>-<time>)")
+    p.add_argument("--as-built", metavar="FILE",
+                   help="simulate this robot as built (deviations from the mechanism, e.g. "
+                        "config/as_built/planar_symmetric_example.yaml); the controller keeps the nominal model")
     from .bag.options import add_recording_options
     add_recording_options(p)
     add_live_view_option(p)

@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 from rclpy.clock import Clock, ClockType
 
+from cableloop_sim import Mechanism
+from cableloop_sim.as_built import as_built_mechanism, load_as_built
 from cableloop_sim.physics import Simulator
 from cableloop_sim.sensors import Sensors
 from msgs_py import topics
@@ -31,6 +33,7 @@ DEFAULTS = {
     "frame_id": "world",
     "real_time_factor": 1.0,  # realtime mode: simulated seconds per wall-clock second
     "fast_publish_rate": 20.0,  # Hz of wall-clock time: how often fast mode publishes
+    "as_built": "",  # as-built file of the simulated robot ('': the nominal mechanism)
 }
 MODES = ("realtime", "fast", "lockstep")
 CATCH_UP_CHUNKS = 3  # publish periods a real-time tick steps at once when it is late
@@ -47,15 +50,25 @@ def catch_up(behind: int) -> int:
 
 
 class DriverNode(CableloopNode):
-    def __init__(self, **kwargs: Any):
+    """The simulated robot. ``self.mech`` is the nominal model (the one the kinematics and
+    monitor nodes run, and whose names the topics carry); ``self.robot`` is the robot as built
+    (parameter ``as_built``: a file of deviations, :mod:`cableloop_sim.as_built`; or the
+    ``robot`` keyword of an in-process suite), which the simulator, its sensors and the markers
+    use. Without an as-built description the two are the same object."""
+
+    def __init__(self, *, robot: Mechanism | None = None, **kwargs: Any):
         super().__init__("cableloop_driver", **kwargs)
         p = self.params = self.declare(DEFAULTS)
         if p["mode"] not in MODES:
             raise ValueError(f"cableloop_driver: mode must be one of {MODES}, got {p['mode']!r}")
         m = self.mech
-        self.sim = Simulator(m, timestep=None if p["timestep"] <= 0 else p["timestep"])
+        if robot is None and p["as_built"]:
+            robot = as_built_mechanism(m, load_as_built(p["as_built"]))
+        self.robot = m if robot is None else robot
+        self.sim = Simulator(self.robot, timestep=None if p["timestep"] <= 0 else p["timestep"])
         self.sim.reset(m.home)
-        self.sensors = Sensors.from_config(m.config, m.cable_names)  # what the robot's sensors report
+        # what the robot's sensors report (their models are part of the robot as built)
+        self.sensors = Sensors.from_config(self.robot.config, m.cable_names)
         self.dt = self.sim.timestep
         self.steps_per_publish = max(1, int(round(1.0 / (p["publish_rate"] * self.dt))))
         self.marker_every = max(1, int(round(p["publish_rate"] / p["marker_rate"])))
@@ -170,7 +183,7 @@ class DriverNode(CableloopNode):
     def _publish_markers(self, st, stamp: int, tensions: list[float]) -> None:
         """Pulleys as spheres, each cable span P -> first pulley coloured from red (slack) to
         green (at the preload-level tension, twice the slack threshold at least)."""
-        m = self.mech
+        m = self.robot  # the pulleys where they are, not where the drawing puts them
         starts, ends, cable = m.span_points(st.ee_position)
         span_tension = np.asarray(tensions)[cable]
         slack = float(m.config["min_tension"])

@@ -5,9 +5,14 @@ Fixtures:
 
 * ``cableloop_suite``: a running suite (kinematics, driver, monitor) in lock-step mode on the
   default mechanism, yielded as a :class:`cableloop_ros.testing.SuiteHandle`; configure it with
-  ``@pytest.mark.cableloop(mechanism=..., mode=..., nodes=..., overrides=..., parameters=...)``.
+  ``@pytest.mark.cableloop(mechanism=..., mode=..., nodes=..., overrides=..., parameters=...,
+  as_built=...)``; ``as_built`` (an as-built file, or a mapping of deviations) makes the driver
+  simulate that robot while the kinematics and monitor nodes keep the nominal model.
 * ``cableloop_suite_factory``: ``start(**same options)`` for several suites or custom set-ups;
   everything started is stopped at teardown.
+
+Option ``pytest --cableloop-as-built FILE``: every suite these fixtures start simulates the robot
+of FILE unless its test names ``as_built`` itself (run a test suite against your robot as built).
 
 Importing this module is cheap: rclpy is only imported when a fixture is used.
 """
@@ -19,19 +24,28 @@ from typing import Any, Callable, Iterator
 import pytest
 
 
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.getgroup("cableloop").addoption(
+        "--cableloop-as-built", metavar="FILE", default=None,
+        help="as-built file of the robot every cableloop suite fixture simulates (default: the nominal mechanism)")
+
+
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "cableloop(**options): options of the cableloop_suite fixture "
-                            "(mechanism, mode, nodes, overrides, parameters)")
+                            "(mechanism, mode, nodes, overrides, parameters, as_built)")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 @pytest.fixture
-def cableloop_suite_factory() -> Iterator[Callable[..., Any]]:
+def cableloop_suite_factory(request: pytest.FixtureRequest) -> Iterator[Callable[..., Any]]:
     from cableloop_ros.testing import start_suite
     started: list[Any] = []
+    as_built = request.config.getoption("--cableloop-as-built", default=None)
 
     def start(**options: Any) -> Any:
+        if as_built is not None:
+            options.setdefault("as_built", as_built)
         handle = start_suite(**options)
         started.append(handle)
         return handle

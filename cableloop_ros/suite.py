@@ -29,8 +29,10 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
+import yaml
 
 from cableloop_sim import DEFAULT_MECHANISM, CableloopError, load_mechanism
+from cableloop_sim.as_built import AsBuilt, as_built_mechanism, load_as_built, parse_as_built
 
 MODES = ("realtime", "lockstep", "fast")
 NODE_KINDS = ("kinematics", "driver", "monitor", "recorder")
@@ -109,6 +111,20 @@ def params_file_mechanism(path: str | os.PathLike[str]) -> tuple[str | None, dic
     return name, overrides
 
 
+def params_file_as_built(path: str | os.PathLike[str]) -> str | None:
+    """The driver's ``as_built`` file named in a ROS parameter file (its ``cableloop_driver``
+    or ``/**`` block), or None."""
+    from cableloop_sim.config import parse_yaml
+    data = parse_yaml(Path(path).read_text(), str(path))
+    found = None
+    for node in ("/**", "cableloop_driver", "/cableloop_driver"):
+        block = data.get(node) if isinstance(data, dict) else None
+        params = block.get("ros__parameters") if isinstance(block, dict) else None
+        if isinstance(params, dict) and params.get("as_built"):
+            found = str(params["as_built"])
+    return found
+
+
 @dataclass
 class SuiteConfig:
     nodes: Sequence[str] = ("kinematics", "driver", "monitor")
@@ -122,6 +138,28 @@ class SuiteConfig:
     run_id: str | None = None
     metadata: Mapping[str, Any] = field(default_factory=dict)  # extra run metadata for the bag
     recording: Any = None  # bag.options.RecordingOptions: -o, splitting, topics, compression
+    #: the simulated robot as built: an as-built file (path) or its deviations (mapping); None:
+    #: the nominal mechanism. Only the driver runs it; kinematics and monitor keep the nominal.
+    as_built: str | os.PathLike[str] | Mapping[str, Any] | None = None
+
+
+def _as_built(value: Any) -> AsBuilt | None:
+    if value is None:
+        return None
+    if isinstance(value, (str, os.PathLike)):
+        return load_as_built(value)
+    return parse_as_built(value, "<as-built deviations>")
+
+
+def as_built_metadata(as_built: AsBuilt | None, robot: Any) -> dict[str, Any]:
+    """The bag's record of the robot as built, beside the nominal ``mechanism_config``: the
+    description as given (``as_built``: the file's text), where it came from, and the resolved
+    config of the simulated robot (``as_built_config``, in the layout of ``mechanism_config``).
+    Nothing without an as-built description (a nominal run's bag is unchanged)."""
+    if as_built is None:
+        return {}
+    text = as_built.text or yaml.safe_dump(as_built.to_dict(), sort_keys=False)
+    return {"as_built": text, "as_built_source": as_built.source, "as_built_config": robot.config.to_dict()}
 
 
 class Suite:
@@ -150,6 +188,13 @@ class Suite:
         self.mechanism_name = self.config.mechanism or name or DEFAULT_MECHANISM
         self.overrides = {**overrides, **dict(self.config.overrides)}  # the caller's win over the file's
         self.mech = load_mechanism(self.mechanism_name, **self.overrides)
+        as_built = self.config.as_built
+        if as_built is None and self.config.params_file:
+            as_built = params_file_as_built(self.config.params_file)
+        self.as_built = _as_built(as_built)
+        self._as_built_path = os.fspath(as_built) if isinstance(as_built, (str, os.PathLike)) else None
+        #: the driver's robot: the nominal mechanism unless an as-built description is given
+        self.robot = self.mech if self.as_built is None else as_built_mechanism(self.mech, self.as_built)
 
     # -- life cycle -----------------------------------------------------------------
     def __enter__(self) -> "Suite":
@@ -193,6 +238,8 @@ class Suite:
             params["use_sim_time"] = True  # the driver's /clock is the suite's time
         if kind == "driver":
             params["mode"] = cfg.mode
+            if self._as_built_path is not None:
+                params["as_built"] = self._as_built_path  # shown by the parameter services
         if kind == "kinematics" and cfg.mode == "lockstep":
             params["cycle_source"] = "external"
         params.update(cfg.parameters.get(kind, {}))
@@ -207,7 +254,8 @@ class Suite:
         from .kinematics_node import KinematicsNode
         from .monitor_node import MonitorNode
         cls = {"kinematics": KinematicsNode, "driver": DriverNode, "monitor": MonitorNode}[kind]
-        return cls(mechanism=self.mech, **self._node_kwargs(kind))
+        extra = {"robot": self.robot} if kind == "driver" and self.as_built is not None else {}
+        return cls(mechanism=self.mech, **extra, **self._node_kwargs(kind))
 
     def _start_recorder(self) -> None:
         """The recorder runs in its own process (same domain), so recording never slows the
@@ -218,7 +266,7 @@ class Suite:
                 "parameters": {k: dict(v) for k, v in cfg.parameters.items()},
                 "overrides": dict(self.overrides), "mode": cfg.mode,
                 "params_file": Path(cfg.params_file).read_text() if cfg.params_file else "",
-                **dict(cfg.metadata)}
+                **as_built_metadata(self.as_built, self.robot), **dict(cfg.metadata)}
         self.recorder = RecorderProcess(self.domain_id, cfg.bag_dir or "bags", cfg.run_id, meta,
                                         cfg.recording).start()
 

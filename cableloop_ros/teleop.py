@@ -63,7 +63,7 @@ def run_teleop(args: argparse.Namespace) -> int:
                               params_file=args.params or default_params_file(), mode="realtime",
                               domain_id=domain_id(args), bag_dir=args.bag, run_id=args.run_id,
                               metadata={"goal_source": "teleop"},
-                              recording=recording))
+                              recording=recording, as_built=None if args.attach else args.as_built))
     suite.start()
     view = None
     try:

@@ -29,7 +29,7 @@ from .shipped import CONFIG_DIR, MECHANISM_DIR, available_mechanisms
 class Field:
     """One config key: its type, a physical-validity check and a one-line meaning."""
 
-    kind: type  # float, int, bool, str, list
+    kind: type  # float, int, bool, str, list, dict (name -> value)
     doc: str
     check: Callable[[Any], bool] | None = None
     rule: str = ""  # human-readable form of ``check`` for error messages
@@ -216,6 +216,16 @@ def _coerce(value: Any, spec: Field, where: str) -> Any:
         if spec.length is not None and len(value) != spec.length:
             raise ConfigError(f"{where}: expected a list of {spec.length} items, got {len(value)}")
         value = _string_list(value, where) if spec.items is str else _numeric_tree(value, where)
+    elif spec.kind is dict:  # per-name values (per-pulley offsets): names checked by their user
+        if not isinstance(value, dict):
+            raise ConfigError(f"{where}: expected a mapping of names to values, got {value!r}")
+        bad = [k for k in value if not isinstance(k, str)]
+        if bad:
+            raise ConfigError(f"{where}: expected names as keys, got {bad[0]!r}")
+        if spec.items is str:
+            value = {k: _string_list([v], f"{where[:-1]}.{k}'")[0] for k, v in value.items()}
+        else:
+            value = {k: _numeric_tree(v, f"{where[:-1]}.{k}'") for k, v in value.items()}
     if spec.check is not None and not spec.check(value):
         raise ConfigError(f"{where}: must be {spec.rule}, got {value!r}")
     return value

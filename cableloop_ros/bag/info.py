@@ -5,6 +5,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from .metadata import RECORDING, RECOVERED, STATUS_KEY
 from .reader import BagLike, Contents, Decoders, metadata_records, open_bag, scan
 from .writer import CABLELOOP_RECORD
@@ -59,6 +61,44 @@ class BagInfo:
 
     def topic(self, name: str) -> TopicInfo | None:
         return next((t for t in self.topics if t.name == name), None)
+
+    @property
+    def as_built(self) -> AsBuiltRecord | None:
+        """The simulated robot's as-built record (None: the run simulated the nominal mechanism)."""
+        return as_built_record(self.run_metadata)
+
+
+@dataclass(frozen=True)
+class AsBuiltRecord:
+    """How a run's simulated robot differed from the nominal mechanism the controller ran:
+    ``differences`` as ``(section.key[.pulley], nominal, as built)``."""
+
+    source: str
+    text: str
+    differences: tuple[tuple[str, Any, Any], ...]
+
+    def describe(self) -> list[str]:
+        if not self.differences:
+            return [f"{self.source}: same as the nominal mechanism"]
+        lines = [f"{self.source}: differs from the nominal mechanism in {len(self.differences)} value(s)"]
+        lines += [f"  {key}: {_short(a)} (nominal) -> {_short(b)} (as built)" for key, a, b in self.differences]
+        return lines
+
+
+def _short(value: Any) -> str:
+    return "-" if value is None else (f"{value:g}" if isinstance(value, float) else str(value))
+
+
+def as_built_record(run: dict[str, str]) -> AsBuiltRecord | None:
+    """The as-built record of a bag's ``cableloop`` metadata (the nominal ``mechanism_config``
+    and the simulated robot's ``as_built_config``, both as the recorder stored them)."""
+    if "as_built_config" not in run:
+        return None
+    from cableloop_sim.as_built import config_differences
+    nominal = yaml.safe_load(run.get("mechanism_config") or "") or {}
+    built = yaml.safe_load(run["as_built_config"]) or {}
+    diffs = config_differences(nominal, built) if isinstance(nominal, dict) and isinstance(built, dict) else []
+    return AsBuiltRecord(run.get("as_built_source", "as-built"), run.get("as_built", ""), tuple(diffs))
 
 
 def _topics(contents: Contents) -> tuple[TopicInfo, ...]:
@@ -169,7 +209,10 @@ def format_info(info: BagInfo) -> str:
                                   if info.metadata_version is not None
                                   else "none (read from the MCAP file)"),
         f"Written by:        {info.library or 'unknown'}",
-        f"Mechanism:         {info.mechanism or 'unknown'}",
+        f"Mechanism:         {info.mechanism or 'unknown'}"
+        + ("" if info.as_built is None else " (nominal: the controller's model)"),
+        *([] if info.as_built is None else
+          ["As built:          " + info.as_built.describe()[0], *[f"  {t}" for t in info.as_built.describe()[1:]]]),
         f"Start:             {info.start_ns // 10**9}.{info.start_ns % 10**9:09d} s",
         f"Duration:          {info.duration_ns / 1e9:.3f} s",
         f"Messages:          {info.message_count}",

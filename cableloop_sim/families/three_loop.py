@@ -30,6 +30,7 @@ from ..config import vector
 from ..errors import ConfigError, InputError, SolverError, WorkspaceError
 from ..geometry import Footprint, Spans
 from ..mechanism import Mechanism, unique_rows
+from ..pulleys import PULLEY_SCHEMA, frame_pulleys
 from ..tension import distribute
 from ..zonotope import Zonotopes
 from .layouts import loop_names
@@ -40,7 +41,7 @@ THREE_LOOP_SCHEMA = {"geometry": {
     "guide_directions": vector("s_i, direction of slider i's guide, three [x, y] (normalised on load)", length=3),
     "home": vector("P_o, the home pose [x, y], m (with home_extensions it fixes the loop lengths L_i)", length=2),
     "home_extensions": vector("rho_i0, slider extensions at the home pose, m: L_i by Eq. (2.2) and the IK branch", length=3),
-}}
+}, **PULLEY_SCHEMA}
 
 PAIRS = ((0, 1), (0, 2), (1, 2))  # the row pairs of Eqs. (2.10), (2.11), (2.12)
 _FK_GRID = 1024  # samples per ellipse for bracketing the intersections
@@ -121,8 +122,10 @@ class ThreeLoopSlider(Mechanism):
         self.actuator_names = loop_names("slider", 3)
         self.cable_names = loop_names("loop", 3)
         self.spring_names = []
-        self.pulleys = self._points("pulleys", (3, 2, 2))  # A_ij
-        self.anchors = self.pulleys.reshape(6, 2)  # A11 A12 A21 A22 A31 A32: the span ends P -> A_ij
+        drawn = self._points("pulleys", (3, 2, 2)).reshape(6, 2)
+        self.layout = frame_pulleys(self.config, [f"A{i}{j}" for i in (1, 2, 3) for j in (1, 2)], drawn)
+        self.anchors = self.layout.centres  # A11 A12 A21 A22 A31 A32: the span ends P -> A_ij
+        self.pulleys = self.anchors.reshape(3, 2, 2)  # A_ij
         self.span_cables = np.repeat(np.arange(3), 2)  # spans P A_i1, P A_i2 belong to loop i
         self.guide_origins = self._points("guide_origins", (3, 2))  # R_i
         directions = self._points("guide_directions", (3, 2))
