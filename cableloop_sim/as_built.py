@@ -36,10 +36,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from .config import (ALIASES, COMMON_SCHEMA, MechanismConfig, parse_yaml, validate)
+from .config import ALIASES, COMMON_SCHEMA, CONFIG_DIR, MechanismConfig, parse_yaml, validate
 from .errors import ConfigError
 from .pulleys import PULLEY_SCHEMA
 
+#: The shipped example (config/as_built/).
+EXAMPLE = CONFIG_DIR / "as_built" / "planar_symmetric_example.yaml"
 #: Header keys of an as-built file (not deviations).
 HEADER_KEYS = ("mechanism", "description")
 #: Whole config sections that describe the physical robot.

@@ -120,3 +120,28 @@ def test_cli_rejects_an_unknown_as_built_key_with_exit_2(tmp_path, domain_id):
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "unknown key 'cable_stifness'; did you mean 'cable_stiffness'?" in lines[0]
     assert str(bad) in lines[0] and "Traceback" not in out.stderr
+
+
+def test_a_standalone_driver_reads_its_as_built_parameter(ros_context, tmp_path):
+    """``python -m cableloop_ros.driver_node --ros-args -p as_built:=FILE``: the node loads its
+    nominal mechanism from its parameters and simulates the robot of FILE; a bad file is a
+    ConfigError naming it (the node does not start with a robot it cannot build)."""
+    from rclpy.parameter import Parameter
+
+    from cableloop_ros.driver_node import DriverNode
+    from cableloop_sim import ConfigError
+    context = ros_context()
+    node = DriverNode(context=context, parameter_overrides=[Parameter("as_built", value=str(EXAMPLE)),
+                                                            Parameter("mode", value="lockstep")])
+    try:
+        assert node.mech.config["pulley_offsets"] == {}
+        assert np.allclose(node.robot.anchors - node.mech.anchors,
+                           [[0.003, -0.002], [-0.001, 0.0025], [0.0, 0.0015], [-0.002, -0.001]])
+        assert node.sim.mech is node.robot and node.robot.config["cable_stiffness"] == 1.6e4
+    finally:
+        node.destroy_node()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("preloda: 3\n")
+    with pytest.raises(ConfigError, match="unknown key 'preloda'; did you mean 'preload'"):
+        DriverNode(context=context, parameter_overrides=[Parameter("as_built", value=str(bad)),
+                                                         Parameter("mode", value="lockstep")])
