@@ -50,6 +50,11 @@ class Spans:
 
     unit: np.ndarray
     length: np.ndarray
+    #: |P - T_j|, the straight part (equal to ``length`` for point pulleys); the direction s_j
+    #: turns about the tangent point T_j, so its rate has this lever arm
+    free_length: np.ndarray | None = None
+    #: T_j, where each span leaves its pulley (N, n, d); the pulley point itself for point pulleys
+    tangent: np.ndarray | None = None
 
     @classmethod
     def from_points(cls, anchors: np.ndarray, p: np.ndarray) -> "Spans":
@@ -57,15 +62,60 @@ class Spans:
         length = np.sqrt(np.einsum("nkd,nkd->nk", vec, vec))
         return cls(vec / length[..., None], length)
 
+    @classmethod
+    def around_planar_pulleys(cls, centres: np.ndarray, radii: np.ndarray, exits: np.ndarray,
+                              senses: np.ndarray, p: np.ndarray) -> "Spans":
+        """Spans from P (N, 2) around round pulleys in the plane (axes normal to it): pulley j,
+        centre c_j, radius r_j, is wrapped counter-clockwise (``senses`` +1) or clockwise (-1)
+        and the cable leaves it along the fixed unit direction ``exits[j]``.
+
+        The span leaves P along s_j = (T_j - P)/|T_j - P| to the tangent point T_j, with
+        |T_j - c_j| = r_j and (T_j - P).(T_j - c_j) = 0, and wraps the arc r_j theta_j up to the
+        exit point E_j (fixed, where the cable leaves along ``exits[j]``), so that
+
+            length_j = sqrt(|P - c_j|^2 - r_j^2) + r_j theta_j
+
+        measured up to E_j. Its gradient is exactly -s_j (the arc takes up what the tangent
+        point's motion would add), so the Jacobians and statics keep their point-pulley form
+        with s_j; ``free_length`` is the lever of the direction's rate. r = 0 gives
+        :meth:`from_points` (E_j = c_j)."""
+        c = np.asarray(centres, dtype=float)[None]
+        r = np.asarray(radii, dtype=float)[None, :]
+        sigma = np.asarray(senses, dtype=float)[None, :]
+        rel = p[:, None, :] - c  # c -> P
+        D = np.sqrt(np.einsum("nkd,nkd->nk", rel, rel))
+        if np.any(D <= r):
+            raise WorkspaceError("a pose lies on or inside a pulley (no tangent from it)")
+        w = rel / D[..., None]
+        beta = sigma * np.arccos(np.clip(r / D, -1.0, 1.0))
+        cb, sb = np.cos(beta), np.sin(beta)
+        normal = np.stack([cb * w[..., 0] - sb * w[..., 1], sb * w[..., 0] + cb * w[..., 1]], axis=-1)  # R(beta) w
+        tangent = c + r[..., None] * normal
+        free = np.sqrt(np.maximum(D * D - r * r, 0.0))
+        unit = (tangent - p[:, None, :]) / np.where(free > 0, free, 1.0)[..., None]
+        exits = np.asarray(exits, dtype=float)[None]
+        # radial directions at T (from the travel direction s) and at E (from the exit direction),
+        # n = R(-sigma 90 deg) travel; theta = the angle swept from T to E in the wrap sense
+        def radial(travel: np.ndarray) -> np.ndarray:
+            return np.stack([sigma * travel[..., 1], -sigma * travel[..., 0]], axis=-1)
+        n_t, n_e = radial(unit), radial(np.broadcast_to(exits, unit.shape))
+        ang = np.arctan2(n_t[..., 0] * n_e[..., 1] - n_t[..., 1] * n_e[..., 0], np.einsum("nkd,nkd->nk", n_t, n_e))
+        theta = np.mod(sigma * ang, 2 * np.pi)
+        return cls(unit, free + r * theta, free, tangent)
+
     def rate(self, v: np.ndarray) -> np.ndarray:
-        """ds_j/dt for end-effector velocity v (N, d): -(I - s s^T) v / L."""
+        """ds_j/dt for end-effector velocity v (N, d): -(I - s s^T) v / |P - T_j|."""
         sv = np.einsum("nkd,nd->nk", self.unit, v)
-        return -(v[:, None, :] - self.unit * sv[..., None]) / self.length[..., None]
+        return -(v[:, None, :] - self.unit * sv[..., None]) / self._lever[..., None]
+
+    @property
+    def _lever(self) -> np.ndarray:
+        return self.length if self.free_length is None else self.free_length
 
     def stiffness(self, tension: np.ndarray) -> np.ndarray:
         """Geometric stiffness G = d(sum_j f_j s_j)/dp with the f_j frozen (Sec. 6.5), (N, d, d)."""
         d = self.unit.shape[-1]
-        w = tension / self.length
+        w = tension / self._lever
         outer = np.einsum("nk,nki,nkj->nij", w, self.unit, self.unit)
         return outer - w.sum(axis=1)[:, None, None] * np.eye(d)[None]
 
