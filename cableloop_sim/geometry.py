@@ -108,6 +108,12 @@ class Spans:
         sv = np.einsum("nkd,nd->nk", self.unit, v)
         return -(v[:, None, :] - self.unit * sv[..., None]) / self._lever[..., None]
 
+    def length_acceleration(self, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """d^2 length_j/dt^2 = (|v|^2 - (s.v)^2)/|P - T_j| - s.a (6.9/6.10 for one span)."""
+        sv = np.einsum("nkd,nd->nk", self.unit, v)
+        sa = np.einsum("nkd,nd->nk", self.unit, a)
+        return (np.einsum("nd,nd->n", v, v)[:, None] - sv**2) / self._lever - sa
+
     @property
     def _lever(self) -> np.ndarray:
         return self.length if self.free_length is None else self.free_length
@@ -126,8 +132,10 @@ class Footprint:
     Poses on its boundary are allowed; poses outside it, or on a pulley, are not.
     """
 
-    def __init__(self, vertices: np.ndarray, tol: float = 1e-9):
+    def __init__(self, vertices: np.ndarray, tol: float = 1e-9, radii: np.ndarray | None = None):
         vertices = np.asarray(vertices, dtype=float)
+        #: round pulleys: poses within a pulley's radius of its centre are not poses of the robot
+        self.radii = np.zeros(len(vertices)) if radii is None else np.asarray(radii, dtype=float)
         try:
             hull = ConvexHull(vertices)
         except Exception as exc:  # qhull raises its own error type
@@ -148,7 +156,7 @@ class Footprint:
 
     def contains(self, p: np.ndarray) -> np.ndarray:
         inside = self.margin(p) >= -self.tol
-        near = np.linalg.norm(p[:, None, :] - self.pulleys[None], axis=2).min(axis=1) <= self.pulley_tol
+        near = np.any(np.linalg.norm(p[:, None, :] - self.pulleys[None], axis=2) <= self.pulley_tol + self.radii, axis=1)
         return inside & ~near
 
     def check(self, p: np.ndarray, mechanism: str) -> None:

@@ -378,6 +378,9 @@ class Mechanism:
         return np.broadcast_to(P[0], ends.shape).copy(), ends, cables
 
     def _span_anchors(self, p: np.ndarray) -> np.ndarray:
+        layout = getattr(self, "layout", None)
+        if layout is not None:  # tangent points of round pulleys, else the pulleys themselves
+            return layout.span_ends(p)
         return np.asarray(self.anchors, dtype=float)
 
     def max_trajectory_frequency(self, direction: Any, amplitude: float, center: Any = None,

@@ -9,8 +9,17 @@ from cableloop_sim import InputError, NotApplicableError, WorkspaceError, load_m
 from helpers import SHIPPED, random_poses
 
 
-@pytest.fixture(scope="module", params=SHIPPED)
+#: the planar frames with round pulleys (issue 11 section 1): spans to the tangent points, wrapped arcs
+ROUND = [("planar_symmetric", 0.01), ("planar_nonsymmetric", 0.02), ("planar_four_spool", 0.01),
+         ("planar_simple_spool", 0.005)]
+
+
+@pytest.fixture(scope="module", params=SHIPPED + ROUND,
+                ids=lambda p: p if isinstance(p, str) else f"{p[0]}-r{p[1] * 1e3:g}mm")
 def mech(request):
+    if isinstance(request.param, tuple):
+        name, radius = request.param
+        return load_mechanism(name, pulley_radius=radius)
     return load_mechanism(request.param)
 
 

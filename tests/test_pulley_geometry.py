@@ -81,3 +81,38 @@ def test_radius_zero_is_the_point_pulley(rng):
     assert np.abs(round_.unit - point.unit).max() < 1e-12
     small = Spans.around_planar_pulleys(CENTRES, np.full(4, 1e-9), EXITS, SENSES, P)
     assert np.abs(small.length - point.length).max() < 1e-8  # continuous as r -> 0
+
+
+# ----------------------------------------------------------------------------- in the mechanisms
+from cableloop_sim import WorkspaceError, load_mechanism  # noqa: E402
+
+from helpers import random_poses  # noqa: E402
+
+
+def test_round_pulleys_in_the_dynamics_balance_newton_and_carry_the_slider_inertia(rng):
+    """Eq. 6.13 with the spans to the tangent points, and 6.11/6.14's l_m_ddot (finite
+    differences of the IK along p(t)) with the free span as the direction's lever."""
+    mech = load_mechanism("planar_symmetric", pulley_radius=0.02, actuator_mass=0.3, carriage_mass=0.0)
+    p = random_poses(mech, 40, rng, shrink=0.6)
+    v, a, f = (rng.normal(size=p.shape) for _ in range(3))
+    dyn = mech.dynamics(p, v, a, f)
+    S = mech.layout.spans(p).unit
+    np.testing.assert_allclose(np.einsum("nk,nkd->nd", dyn.tensions, S) + f, mech.end_effector_mass * a, atol=1e-9)
+    dyn = mech.dynamics(p, v, a)
+    h = 1e-4
+    lm = lambda t: mech.inverse_kinematics(p + v * t + 0.5 * a * t * t).actuators  # noqa: E731
+    lmdd = (lm(h) - 2 * lm(0.0) + lm(-h)) / h**2
+    fa, fb = dyn.tensions[:, 0::2], dyn.tensions[:, 1::2]
+    np.testing.assert_allclose(dyn.actuator_forces, fa - fb + 0.3 * lmdd, atol=1e-5)
+
+
+def test_round_pulleys_move_the_span_ends_to_the_tangent_points_and_shrink_the_footprint():
+    mech = load_mechanism("planar_symmetric", pulley_radius=0.01)
+    starts, ends, _ = mech.span_points([0.1, -0.05])
+    assert np.allclose(np.linalg.norm(ends - mech.anchors, axis=1), 0.01)
+    near = mech.anchors[0] + [-0.006, 0.006]  # inside the footprint, within the pulley's radius
+    assert not mech.footprint.contains(near[None])[0]
+    with pytest.raises(WorkspaceError):
+        mech.inverse_kinematics(near)
+    assert np.array_equal(load_mechanism("planar_symmetric", pulley_radius=0.0).inverse_kinematics([0.1, 0.2]).actuators,
+                          load_mechanism("planar_symmetric").inverse_kinematics([0.1, 0.2]).actuators)

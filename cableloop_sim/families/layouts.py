@@ -13,14 +13,14 @@ from ..geometry import Footprint, interleave, octahedron_pulleys, rectangle_pull
 from ..pulleys import PULLEY_SCHEMA, frame_pulleys
 
 
-def _place(mech, a: np.ndarray, b: np.ndarray) -> None:
+def _place(mech, a: np.ndarray, b: np.ndarray, exits: np.ndarray | None = None) -> None:
     """Frame pulleys A_i, B_i (drawn) -> ``layout``, ``anchors`` (a1 b1 a2 b2 ...), ``pulleys_a``/``_b``."""
     n = a.shape[0]
     names = [f"{side}{i + 1}" for i in range(n) for side in "AB"]
-    mech.layout = frame_pulleys(mech.config, names, interleave(a, b))
+    mech.layout = frame_pulleys(mech.config, names, interleave(a, b), exits, np.zeros(a.shape[1]))
     mech.anchors = mech.layout.centres
     mech.pulleys_a, mech.pulleys_b = mech.anchors[0::2].copy(), mech.anchors[1::2].copy()
-    mech.footprint = Footprint(mech.anchors)
+    mech.footprint = Footprint(mech.anchors, radii=mech.layout.radii)
 
 
 class RectangleLayout:
@@ -35,7 +35,10 @@ class RectangleLayout:
     def _layout(self) -> None:
         self.half_width = float(self.config["half_width"])
         self.half_height = float(self.config["half_height"])
-        _place(self, *rectangle_pulleys(self.half_width, self.half_height))
+        # drawn as in-plane pulleys (axes normal to the plane) whose cables leave along the
+        # frame's sides, away from it: down at the bottom pulleys A_i, up at the top ones B_i
+        exits = interleave(np.array([[0.0, -1.0], [0.0, -1.0]]), np.array([[0.0, 1.0], [0.0, 1.0]]))
+        _place(self, *rectangle_pulleys(self.half_width, self.half_height), exits)
         self.size = min(self.half_width, self.half_height)  # r of the thesis for a square
 
 

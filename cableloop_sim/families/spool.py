@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import Spans
 from ..mechanism import Mechanism
 from ..tension import distribute
 from .layouts import OctahedronLayout, RectangleLayout, cable_names
@@ -25,20 +24,20 @@ class CableSpool(Mechanism):
         self.actuator_names = [f"winch_{c}" for c in self.cable_names]
         self.spring_names = []
         self.home = np.zeros(self.dof)
-        self._L0 = Spans.from_points(self.anchors, self.home[None]).length[0]
+        self._L0 = self.layout.spans(self.home[None]).length[0]
         self.min_tension = float(self.config["min_tension"])
         self.max_tension = float(self.config["max_tension"])
 
     def _ik(self, P):
-        sp = Spans.from_points(self.anchors, P)
+        sp = self.layout.spans(P)
         return self._L0 - sp.length, None, sp.length
 
     def _jacobian(self, P):
-        return Spans.from_points(self.anchors, P).unit  # (N, m, d): row j is s_j^T
+        return self.layout.spans(P).unit  # (N, m, d): row j is s_j^T
 
     def _distribute(self, P: np.ndarray, F: np.ndarray):
         """Minimum-norm tensions with S t = -F inside the cable window (else unbounded, infeasible)."""
-        S = Spans.from_points(self.anchors, P).unit.transpose(0, 2, 1)
+        S = self.layout.spans(P).unit.transpose(0, 2, 1)
         return distribute(S, -F, self.min_tension, self.max_tension)
 
     def _statics(self, P, F):
@@ -48,13 +47,11 @@ class CableSpool(Mechanism):
     def _dynamics(self, P, V, A, F):
         d = self._distribute(P, F - self.end_effector_mass * A)
         t = d.tensions
-        sp = Spans.from_points(self.anchors, P)
-        sv = np.einsum("nkd,nd->nk", sp.unit, V)
-        Ldd = (np.einsum("nd,nd->n", V, V)[:, None] - sv**2) / sp.length - np.einsum("nkd,nd->nk", sp.unit, A)
+        Ldd = self.layout.spans(P).length_acceleration(V, A)
         return t, t - self.actuator_mass * Ldd, None, d.feasible  # winch: m_m q_ddot = f_m - t, q_ddot = -L_ddot
 
     def _force_box(self, P, f_min, f_max):
-        S = Spans.from_points(self.anchors, P).unit.transpose(0, 2, 1)
+        S = self.layout.spans(P).unit.transpose(0, 2, 1)
         n, m = P.shape[0], S.shape[2]
         top = self.max_tension if f_max is None else f_max
         return np.zeros((n, self.dof)), S, np.full((n, m), f_min), np.full((n, m), top)

@@ -63,12 +63,12 @@ class SpringLoadedLoops(Mechanism):
         self._R = np.array([[aa, ba], [ab, bb]])
         self._Rinv = np.linalg.inv(self._R)
         self.home = np.zeros(n)
-        home = Spans.from_points(self.anchors, self.home[None])
+        home = self.layout.spans(self.home[None])
         self._L0a, self._L0b = split(home.length)  # |P_oA_i|, |P_oB_i|
 
     # -- geometry --------------------------------------------------------------------
     def _spans(self, P: np.ndarray) -> tuple[Spans, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        sp = Spans.from_points(self.anchors, P)
+        sp = self.layout.spans(P)
         Sa, Sb = sp.unit[:, 0::2, :], sp.unit[:, 1::2, :]  # (N, n, d): s_ai, s_bi
         La, Lb = sp.length[:, 0::2], sp.length[:, 1::2]
         return sp, Sa, Sb, La, Lb
@@ -135,9 +135,7 @@ class SpringLoadedLoops(Mechanism):
 
     def _accelerations(self, sp: Spans, V: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(l_m_ddot, delta_ddot): n_ddot = (|v|^2 - (s.v)^2)/L - s.a for every span (6.9/6.10)."""
-        sv = np.einsum("nkd,nd->nk", sp.unit, V)
-        sa = np.einsum("nkd,nd->nk", sp.unit, A)
-        ndd = (np.einsum("nd,nd->n", V, V)[:, None] - sv**2) / sp.length - sa
+        ndd = sp.length_acceleration(V, A)
         return self._from_spans(ndd[:, 0::2], ndd[:, 1::2])
 
     def _dynamics(self, P, V, A, F):

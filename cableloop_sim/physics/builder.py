@@ -142,6 +142,26 @@ class Guide:
         return self.origin + np.asarray(offset, dtype=float)
 
 
+@dataclass(frozen=True)
+class FramePulley:
+    """What :meth:`ModelBuilder.frame_pulley` adds: the pulley's name, the tendon path items
+    from P's side to where the cable leaves it (sites, or ``("geom", cylinder, side site)``),
+    the world point ``leave`` from which the routing continues, and the span offset."""
+
+    name: str
+    wrap: list[Any]
+    leave: np.ndarray
+    span_offset: float
+
+
+def _wrap(tendon: Any, item: Any) -> None:
+    if isinstance(item, tuple):
+        _, geom, side = item
+        tendon.wrap_geom(geom, side)
+    else:
+        tendon.wrap_site(item)
+
+
 @dataclass
 class CableRoute:
     """Sites of one cable piece (one tendon); built by :class:`ModelBuilder`.
@@ -158,6 +178,9 @@ class CableRoute:
     closed: bool = False
     span: list[list[str]] | None = None
     elastic_length: float | None = None
+    #: subtracted from the span tendon's length (a round pulley's span ends at a site beyond
+    #: its exit point E: the reported length is P -> tangent -> arc -> E)
+    span_offset: float = 0.0
 
     def via(self, pos: Any, name: str | None = None, visual: bool = True) -> "CableRoute":
         """Pass through a fixed point (a pulley of the transmission)."""
@@ -296,6 +319,31 @@ class ModelBuilder:
                                      size=[0.02 * self.scale, 0, 0], rgba=COLOURS["pulley"],
                                      contype=0, conaffinity=0, group=1)
         return name
+
+    def frame_pulley(self, name: str, j: int) -> "FramePulley":
+        """Frame pulley ``j`` of the mechanism's layout (``mech.layout``), named ``name``: a site
+        (a point pulley, as drawn in the thesis) or, with a radius, a cylinder geom normal to the
+        plane that the cable wraps on the layout's side (a side site), leaving along the layout's
+        exit direction to a fixed site ``exit_clearance`` beyond the exit point E."""
+        layout = self.mech.layout
+        r = float(layout.radii[j])
+        if r == 0:
+            site = self.pulley(name, layout.centres[j])
+            return FramePulley(site, [site], self.to3(layout.centres[j]), 0.0)
+        mj = self.mj
+        c = self.to3(layout.centres[j])
+        d = self.to3(layout.exits[j])
+        sigma = float(layout.senses[j])
+        radial_exit = np.array([sigma * d[1], -sigma * d[0], 0.0])  # n = R(-sigma 90 deg) d
+        exit_point = c + r * radial_exit
+        self._unique(name)
+        self.spec.worldbody.add_geom(name=name, type=mj.mjtGeom.mjGEOM_CYLINDER, pos=c, size=[r, 0.01 * self.scale, 0],
+                                     rgba=COLOURS["pulley"], contype=0, conaffinity=0, group=1)
+        side = self.fixed_site(f"{name}_side", c + 2.0 * r * radial_exit, visual=False)
+        clearance = 0.05 * self.scale
+        leave = self.fixed_site(f"{name}_exit", exit_point + clearance * d, visual=False)
+        self._points.append(c)
+        return FramePulley(name, [("geom", name, side), leave], exit_point + clearance * d, clearance)
 
     def guide_site(self, guide: Guide, name: str, offset: Any) -> str:
         self._unique(name)
@@ -437,7 +485,10 @@ class ModelBuilder:
         ``first_pulley`` it leaves ``start`` (the end-effector site) for it, and its reported length
         is that free span; without, the route is built from scratch (``span`` and
         ``elastic_length`` keywords as in :class:`CableRoute`)."""
-        if first_pulley is not None:
+        if isinstance(first_pulley, FramePulley):
+            route = CableRoute(name, self, [start, *first_pulley.wrap], span=[[start, *first_pulley.wrap]],
+                               span_offset=first_pulley.span_offset, **kw)
+        elif first_pulley is not None:
             route = CableRoute(name, self, [start, first_pulley], span=[[start, first_pulley]], **kw)
         else:
             route = CableRoute(name, self, **kw)
@@ -472,7 +523,7 @@ class ModelBuilder:
         for c in self.cables:
             t = spec.add_tendon(name=f"cable_{c.name}")
             for s in c.sites:
-                t.wrap_site(s)
+                _wrap(t, s)
             t.width = 0.004 * self.scale
             t.rgba = COLOURS["cable"]
             elastic.append(self._elastic(c.name))
@@ -482,7 +533,7 @@ class ModelBuilder:
                     if k:
                         span.wrap_pulley(1.0)
                     for site in branch:
-                        span.wrap_site(site)
+                        _wrap(span, site)
                 span.rgba = COLOURS["span"]
         sensors = self._sensors()
         self._camera()
@@ -507,7 +558,7 @@ class ModelBuilder:
             # gear -1: actuator length -L, velocity -L_dot; bias = k (L - L_n) + b L_dot = T
             act.biasprm[0], act.biasprm[1], act.biasprm[2] = -k * L_nat, -k, -b
             cables.append(CableConstants(c.name, L_geom, L_nat, T_home, L_el, k, b, dict(c.coefficients),
-                                         c.span is not None))
+                                         c.span is not None, c.span_offset))
         model = spec.compile()
         return BuiltModel(spec, model, self, cables, sensors)
 
@@ -586,6 +637,7 @@ class CableConstants:
     damping: float
     coefficients: dict[str, float]
     has_span: bool
+    span_offset: float = 0.0  # subtracted from the span tendon's length
 
 
 @dataclass

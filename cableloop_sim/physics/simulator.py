@@ -129,7 +129,8 @@ class Simulator:
         self._k_cable = np.array([c.stiffness for c in self.cables])
         self._T_home = np.array([c.tension_home for c in self.cables])
         # reported length of a cable without a span tendon: elastic length + stretch
-        self._span_offset = np.array([0.0 if c.has_span else c.elastic_length - c.natural_length for c in self.cables])
+        self._span_offset = np.array([-c.span_offset if c.has_span else c.elastic_length - c.natural_length
+                                      for c in self.cables])
         cfg = mech.config
         self.kp, self.kv = float(cfg["servo_kp"]), float(cfg["servo_kv"])
         self.max_actuator_force = float(cfg["max_actuator_force"])

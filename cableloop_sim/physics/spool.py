@@ -30,8 +30,8 @@ def build(b: ModelBuilder) -> None:
         for k in range(len(corners)):
             b.frame_line(corners[k], corners[(k + 1) % len(corners)])
     for j, (cable, winch) in enumerate(zip(mech.cable_names, mech.actuator_names)):
-        anchor = b.to3(mech.anchors[j])
-        first = b.pulley(f"pulley_{cable[0].upper()}{cable[1:]}", mech.anchors[j])
+        first = b.frame_pulley(f"pulley_{cable[0].upper()}{cable[1:]}", j)
+        anchor = first.leave  # where the cable leaves the pulley (its centre for a point pulley)
         if planar:
             u = unit(anchor * [1.0, 1.0, 0.0])
             guide_pulley = anchor + [0.0, 0.0, -0.3 * s]

@@ -58,9 +58,9 @@ def build(b: ModelBuilder) -> None:
         for k in range(len(corners)):
             b.frame_line(corners[k], corners[(k + 1) % len(corners)])
     for i in range(mech.dof):
-        A = b.pulley(f"pulley_A{i + 1}", mech.pulleys_a[i])
-        B = b.pulley(f"pulley_B{i + 1}", mech.pulleys_b[i])
-        a3, b3 = b.to3(mech.pulleys_a[i]), b.to3(mech.pulleys_b[i])
+        A = b.frame_pulley(f"pulley_A{i + 1}", 2 * i)  # layout order a1 b1 a2 b2 ...
+        B = b.frame_pulley(f"pulley_B{i + 1}", 2 * i + 1)
+        a3, b3 = A.leave, B.leave  # where the cable leaves the pulley (its centre for a point pulley)
         if planar:
             depth = -(0.35 + 0.3 * i) * s
             origin = np.array([0.0, 0.0, depth])
