@@ -10,8 +10,8 @@ An as-built file is a flat YAML mapping of deviations relative to the nominal co
     servo_kp: 5.0e5
     encoder_noise: 1.0e-5
 
-What may deviate (:func:`as_built_keys`): the frame pulleys (offsets; radii and kinds once
-pulleys with a radius exist), the cables' elasticity, the springs, the masses, the actuators
+What may deviate (:func:`as_built_keys`): the frame pulleys (offsets; radii and kinds where
+:mod:`cableloop_sim.pulleys` models a radius), the cables' elasticity, the springs, the masses, the actuators
 (servo gains, force limit), the sensors, ch. 7's assembly preloads, and gravity (a robot that
 is not level). The geometry keys of the drawing (``half_side`` ...) are not deviations (a
 misplaced pulley is an offset), and the controller's settings (``min_tension``, ``max_tension``)
@@ -26,6 +26,10 @@ config (:func:`as_built_mechanism`): assembled, like the nominal one, at the ref
 P_o where they agree by construction.
 
 Only the simulated robot is as built: the kinematics and monitor nodes keep the nominal model.
+The mechanism identity the nodes report and compare is the nominal model's: the driver is
+driven by, and answers for, the model the other nodes run; the robot it simulates is recorded
+beside it (the bag's ``as_built`` records), not in the identity, so that an as-built driver is
+not a mechanism mismatch while a driver loaded with another nominal mechanism still is.
 """
 from __future__ import annotations
 

@@ -76,8 +76,8 @@ def test_scalar_deviations_replace_the_nominal_values():
     ({"pulley_offsets": {"C1": [0.0, 0.0]}}, "names pulley 'C1', which planar_symmetric does not have"),
     ({"pulley_offsets": {"A1": [0.001]}}, "'pulleys.pulley_offsets.A1' must be [dx, dy]"),
     ({"pulley_offsets": [0.003, 0.0]}, "expected a mapping of pulley names to offsets"),
-    ({"pulley_radius": 0.01}, "pulleys with a radius are not modelled yet"),
-    ({"pulley_radii": {"B2": 0.005}}, "pulley B2 has radius 0.005 m"),
+    ({"pulley_kinds": {"B2": "swivel"}, "pulley_radius": 0.01}, "swivel pulleys are not modelled yet"),
+    ({"pulley_radii": {"B2": 0.4}}, "pulley B2's radius 0.4 m reaches the reference pose"),
     ({"preload": "strong"}, "'springs.preload': expected a number"),
     ({"mechanism": "spatial_symmetric"}, "describes mechanism 'spatial_symmetric'"),
 ])
@@ -119,3 +119,21 @@ def test_the_shipped_example_applies_to_its_mechanism():
     diffs = dict((k, (a, b)) for k, a, b in config_differences(nominal.config.to_dict(), built.config.to_dict()))
     assert "pulleys.pulley_offsets.A1" in diffs and "cables.cable_stiffness" in diffs
     assert built.name == nominal.name and built.cable_names == nominal.cable_names
+
+
+@pytest.mark.parametrize("name, words", [
+    ("spatial_symmetric", "spatial frames need swivel pulleys"),
+    ("planar_three_loop", "cables leave their pulleys towards moving bodies"),
+])
+def test_a_radius_is_refused_where_it_is_not_modelled_yet(name, words):
+    with pytest.raises(AsBuiltError, match=words):
+        apply_as_built(load_mechanism(name).config, {"pulley_radius": 0.01})
+
+
+def test_a_radius_on_the_planar_rectangle_gives_the_robot_round_pulleys():
+    nominal = load_mechanism("planar_symmetric")
+    built = as_built_mechanism(nominal, {"pulley_radii": {"A1": 0.01}})
+    assert built.layout.radii.tolist() == [0.01, 0.0, 0.0, 0.0]
+    p = np.array([0.1, -0.05])
+    assert np.linalg.norm(built.span_points(p)[1][0] - built.anchors[0]) == pytest.approx(0.01)
+    assert not np.allclose(built.inverse_kinematics(p).actuators, nominal.inverse_kinematics(p).actuators)
