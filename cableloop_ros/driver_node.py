@@ -20,7 +20,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from cableloop_sim import ConfigError, SolverError
+from cableloop_sim import ConfigError, Mechanism, SolverError
+from cableloop_sim.as_built import as_built_mechanism, load_as_built
 from cableloop_sim.physics import Simulator
 from cableloop_sim.sensors import Sensors
 from msgs_py import topics
@@ -42,6 +43,8 @@ PARAMETERS = ParameterTable("cableloop_driver", [
           0.0, 1e4, low_open=True),
     Param("max_disturbance", 1e4, "largest disturbance force accepted; a larger one is refused as an input error "
           "(it would only make the simulation diverge)", "N", 0.0, float("inf"), low_open=True),
+    Param("as_built", "", "as-built file of the simulated robot (cableloop_sim.as_built); empty: the nominal "
+          "mechanism", read_only=True),
 ], relations=(ordered("marker_rate", "publish_rate", "Hz"),))
 #: Largest set-point value accepted (m, m/s, N): a larger one is malformed, not a command (and
 #: could only overflow the servo law).
@@ -64,14 +67,24 @@ def catch_up(behind: int) -> int:
 
 
 class DriverNode(CableloopNode):
+    """The simulated robot. ``self.mech`` is the nominal model (the one the kinematics and
+    monitor nodes run, and whose names the topics carry); ``self.robot`` is the robot as built
+    (parameter ``as_built``: a file of deviations, :mod:`cableloop_sim.as_built`; or the
+    ``robot`` keyword of an in-process suite), which the simulator, its sensors and the markers
+    use. Without an as-built description the two are the same object."""
+
     PARAMETERS = PARAMETERS
 
-    def __init__(self, **kwargs: Any):
+    def __init__(self, *, robot: Mechanism | None = None, **kwargs: Any):
         super().__init__("cableloop_driver", **kwargs)
         p, m = self.params, self.mech
-        self.sim = Simulator(m, timestep=float(m.config["timestep"]))
+        if robot is None and p["as_built"]:
+            robot = as_built_mechanism(m, load_as_built(p["as_built"]))
+        self.robot = m if robot is None else robot
+        self.sim = Simulator(self.robot, timestep=float(m.config["timestep"]))
         self.sim.reset(m.home)
-        self.sensors = Sensors.from_config(m.config, m.cable_names)  # what the robot's sensors report
+        # what the robot's sensors report (their models are part of the robot as built)
+        self.sensors = Sensors.from_config(self.robot.config, m.cable_names)
         self.dt = self.sim.timestep
         self.check_parameters(p)
         self._rates(p)
@@ -249,7 +262,7 @@ class DriverNode(CableloopNode):
         """Pulleys as spheres, each cable span P -> first pulley coloured from red (slack) to
         green (at the preload-level tension, twice the slack threshold at least). Drawn wherever
         the end-effector is, outside the footprint too."""
-        m = self.mech
+        m = self.robot  # the pulleys where they are, not where the drawing puts them
         starts, ends, cable = m.span_points(st.ee_position)
         span_tension = np.asarray(tensions)[cable]
         slack = float(m.config["min_tension"])

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import Spans
 from ..mechanism import Mechanism
 from .layouts import OctahedronLayout, RectangleLayout, cable_names
 from .redundant import DISTRIBUTION_SCHEMA, Redundant
@@ -28,21 +27,22 @@ class CableSpool(Redundant, Mechanism):
         self.actuator_names = [f"winch_{c}" for c in self.cable_names]
         self.spring_names = []
         self.home = np.zeros(self.dof)
-        self._L0 = Spans.from_points(self.anchors, self.home[None]).length[0]
+        self._L0 = self.layout.spans(self.home[None]).length[0]
         self.min_tension = float(self.config["min_tension"])
         self.max_tension = float(self.config["max_tension"])
         self._setup_distribution()
 
     def _ik(self, P):
-        sp = Spans.from_points(self.anchors, P)
+        sp = self.layout.spans(P)
         return self._L0 - sp.length, None, sp.length
 
     def _jacobian(self, P):
-        return Spans.from_points(self.anchors, P).unit  # (N, m, d): row j is s_j^T
+        return self.layout.spans(P).unit  # (N, m, d): row j is s_j^T
 
     def _structure(self, P: np.ndarray) -> np.ndarray:
-        """W = S (d x m): the cables pull P with S t, and S t + f = 0 (5.12, 5.16)."""
-        return Spans.from_points(self.anchors, P).unit.transpose(0, 2, 1)
+        """W = S (d x m): the cables pull P with S t, and S t + f = 0 (5.12, 5.16); the spans leave
+        the frame pulleys at their tangent points (``self.layout``, radius 0: the anchors)."""
+        return self.layout.spans(P).unit.transpose(0, 2, 1)
 
     def _statics(self, P, F, floor=None):
         d = self._distribute(self._structure(P), -F, floor)
@@ -51,9 +51,7 @@ class CableSpool(Redundant, Mechanism):
     def _dynamics(self, P, V, A, F, floor=None):
         d = self._distribute(self._structure(P), -(F - self.end_effector_mass * A), floor)
         t = d.tensions
-        sp = Spans.from_points(self.anchors, P)
-        sv = np.einsum("nkd,nd->nk", sp.unit, V)
-        Ldd = (np.einsum("nd,nd->n", V, V)[:, None] - sv**2) / sp.length - np.einsum("nkd,nd->nk", sp.unit, A)
+        Ldd = self.layout.spans(P).length_acceleration(V, A)
         return t, t - self.actuator_mass * Ldd, None, d.feasible  # winch: m_m q_ddot = f_m - t, q_ddot = -L_ddot
 
     def _force_box(self, P, f_min, f_max):

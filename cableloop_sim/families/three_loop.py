@@ -30,6 +30,7 @@ from ..config import motion_range, vector
 from ..errors import ConfigError, InputError, SolverError, WorkspaceError
 from ..geometry import Footprint, Spans
 from ..mechanism import Mechanism, unique_rows
+from ..pulleys import PULLEY_SCHEMA, frame_pulleys
 from ..zonotope import Zonotopes
 from .layouts import loop_names
 from .redundant import DISTRIBUTION_SCHEMA, Redundant
@@ -43,7 +44,7 @@ THREE_LOOP_SCHEMA = {"geometry": {
 }, "actuators": {
     "travel": motion_range("travel of each slider, [low, high] of its extension rho_i (the joint coordinate of "
                            "Eq. 2.1, rho_i0 at P_o), m; default: the range the footprint needs, sampled, widened 2 %"),
-}, **DISTRIBUTION_SCHEMA}
+}, **DISTRIBUTION_SCHEMA, **PULLEY_SCHEMA}
 
 PAIRS = ((0, 1), (0, 2), (1, 2))  # the row pairs of Eqs. (2.10), (2.11), (2.12)
 _FK_GRID = 1024  # samples per ellipse for bracketing the intersections
@@ -124,8 +125,10 @@ class ThreeLoopSlider(Redundant, Mechanism):
         self.actuator_names = loop_names("slider", 3)
         self.cable_names = loop_names("loop", 3)
         self.spring_names = []
-        self.pulleys = self._points("pulleys", (3, 2, 2))  # A_ij
-        self.anchors = self.pulleys.reshape(6, 2)  # A11 A12 A21 A22 A31 A32: the span ends P -> A_ij
+        drawn = self._points("pulleys", (3, 2, 2)).reshape(6, 2)
+        self.layout = frame_pulleys(self.config, [f"A{i}{j}" for i in (1, 2, 3) for j in (1, 2)], drawn)
+        self.anchors = self.layout.centres  # A11 A12 A21 A22 A31 A32: the span ends P -> A_ij
+        self.pulleys = self.anchors.reshape(3, 2, 2)  # A_ij
         self.span_cables = np.repeat(np.arange(3), 2)  # spans P A_i1, P A_i2 belong to loop i
         self.guide_origins = self._points("guide_origins", (3, 2))  # R_i
         directions = self._points("guide_directions", (3, 2))
