@@ -36,6 +36,10 @@ SPRING_SCHEMA = {
         "stiffness": Field(float, "k, spring stiffness, N/m (0: constant-force spring; may be negative)"),
         "stroke": motion_range("stroke of each spring carriage, [low, high] of its deformation delta (0 at "
                                "P_o), m; default: the range the footprint needs (the pulleys' extremes)"),
+        "carriage_damping": nonnegative("c_s, viscous damping of each spring carriage on its guide (the guide's, "
+                                        "the spring's and the carriage pulleys' losses), N s/m; simulation only "
+                                        "(no equilibrium depends on it); 0: frictionless, as the thesis",
+                                        required=False, default=0.0),
     },
     "masses": {
         "carriage_mass": nonnegative("moving mass of a spring carriage and its pulleys, kg"),

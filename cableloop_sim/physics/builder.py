@@ -418,8 +418,18 @@ class ModelBuilder:
 
     def spring(self, guide: Guide, preload: float, stiffness: float, anchor: Any | None = None) -> None:
         """The spring on a carriage: generalised force -(f_o + k delta) on its joint (delta = q),
-        an actuator with an affine bias (so k may be zero or negative). ``anchor`` draws it."""
+        an actuator with an affine bias (so k may be zero or negative). ``anchor`` draws it.
+
+        The carriage's losses (config ``carriage_damping`` c_s, N s/m) are viscous damping on its
+        joint, -c_s delta_dot: zero at rest, so every equilibrium stays the thesis's frictionless
+        statics (a Coulomb pulley friction would shift the settled tensions), and integrated
+        implicitly (no step limit). They are what stops the robot after a push beyond its force
+        set: with one piece of each loop slack, the carriage takes up the taut piece (it pulls
+        with f_s/beta whatever the pose: a V-shaped potential around P_o) and no cable stretches,
+        so the cables' dampers see the motion only at the bounces (2 % of critical) and the
+        end-effector would roam for tens of seconds."""
         mj = self.mj
+        self.spec.joint(guide.name).damping[0] = float(self.mech.config.get("carriage_damping", 0.0))
         act = self.spec.add_actuator(name=guide.name, trntype=mj.mjtTrn.mjTRN_JOINT, target=guide.name)
         act.gaintype = mj.mjtGain.mjGAIN_FIXED
         act.gainprm[0] = 0.0

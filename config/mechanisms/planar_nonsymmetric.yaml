@@ -11,6 +11,9 @@ springs:
   stiffness: 0.0          # k, N/m
   # stroke: [-0.0029, 0.1494]  # carriage deformation delta range, m (or one per spring); default: the range
   #                            the footprint needs (exact at the pulleys) widened 2 %
+  carriage_damping: 5.0   # c_s, N s/m: losses of each spring carriage's guide, spring and pulleys (viscous:
+  #                         no equilibrium changes); 2.5 N at 0.5 m/s, ~6 % of f_o. Settles a push beyond the
+  #                         force set (one piece per loop slack: the cables' dampers barely see that motion)
 masses:
   end_effector_mass: 0.5
   actuator_mass: 0.05
