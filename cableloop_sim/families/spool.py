@@ -61,13 +61,13 @@ class CableSpool(Redundant, Mechanism):
         return np.zeros((n, self.dof)), S, np.full((n, m), f_min), np.full((n, m), top)
 
     def _geometric(self, P: np.ndarray, t: np.ndarray) -> np.ndarray:
-        return Spans.from_points(self.anchors, P).stiffness(t)
+        return self.layout.spans(P).stiffness(t)
 
     def _pull_stiffness(self, P: np.ndarray) -> np.ndarray:
         """Stiffness of each cable with its winch held: the span's EA/L in series with the position
         servo ``servo_kp`` (a winch reels cable 1:1, q = L0 - L); the rope behind the pulley is not
         in the analytic model and is left out."""
-        k_cable = float(self.config["cable_stiffness"]) / Spans.from_points(self.anchors, P).length
+        k_cable = float(self.config["cable_stiffness"]) / self.layout.spans(P).length
         return 1.0 / (1.0 / k_cable + 1.0 / float(self.config["servo_kp"]))
 
 
