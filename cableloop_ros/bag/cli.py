@@ -91,9 +91,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
             unmatched = replayer.wait_for_subscribers(
                 lambda s: executor.spin_once(timeout_sec=s), timeout=args.wait_for_subscribers)
             if unmatched:
-                _warn("replay", f"subscribers of {', '.join(unmatched)} not matched after "
-                                f"{args.wait_for_subscribers:g} s (incompatible QoS?); "
-                                "starting anyway")
+                _warn("replay", f"no subscriber matched on {', '.join(unmatched)} after "
+                                f"{args.wait_for_subscribers:g} s (nobody listening, or an "
+                                "incompatible QoS); starting anyway")
         replayer.start()
         try:
             while context.ok() and not replayer.done:

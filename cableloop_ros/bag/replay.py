@@ -175,12 +175,19 @@ class Replayer:
         return [name for name, pub in self._publishers.items()
                 if pub.get_subscription_count() < self.node.count_subscribers(pub.topic_name)]
 
+    def unsubscribed(self) -> list[str]:
+        """Replayed topics that no subscriber has matched (none in the graph, or none matched)."""
+        return [name for name, pub in self._publishers.items()
+                if pub.get_subscription_count() == 0 and name not in self.unmatched()]
+
     def wait_for_subscribers(self, spin: Callable[[float], None], timeout: float = 5.0,
                              settle: float = 0.3) -> list[str]:
-        """Spin (``spin(seconds)``) until every subscription the graph shows on a replayed topic
-        is matched and nothing changed for ``settle`` seconds, at most ``timeout`` seconds, as
-        ``ros2 bag play`` waits for discovery before its first message. Returns the topics
-        still unmatched (e.g. a subscriber with incompatible QoS)."""
+        """Spin (``spin(seconds)``) until every replayed topic has a subscriber, every
+        subscription the graph shows on it is matched, and nothing changed for ``settle``
+        seconds; at most ``timeout`` seconds, as ``ros2 bag play`` waits for discovery before its
+        first message. A topic with no subscriber yet is waited for too: right after this process
+        starts its graph is still empty (discovery takes a moment), and a first message sent then
+        is lost. Returns the topics still unmatched or without a subscriber."""
         deadline = time.monotonic() + timeout
         last, since = None, time.monotonic()
         while True:
@@ -190,10 +197,11 @@ class Replayer:
             now = time.monotonic()
             if state != last:
                 last, since = state, now
-            if all(matched >= known for matched, known in state) and now - since >= settle:
+            if all(matched >= known and matched > 0 for matched, known in state) \
+                    and now - since >= settle:
                 return []
             if now >= deadline:
-                return self.unmatched()
+                return self.unmatched() + self.unsubscribed()
             spin(0.02)
 
     def wait_for_all_acked(self, timeout: float = 2.0) -> bool:

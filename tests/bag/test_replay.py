@@ -217,7 +217,11 @@ def test_wait_for_subscribers_waits_for_the_match(ros_context, timed_bag):
 
     def spin(seconds):
         executor.spin_once(timeout_sec=seconds)
-    assert replayer.wait_for_subscribers(spin, timeout=1.0, settle=0.1) == []  # nobody there
+    # nobody there: waited for until the timeout (a first message sent into a graph that is
+    # still being discovered is lost), and named
+    start = time.monotonic()
+    assert replayer.wait_for_subscribers(spin, timeout=1.0, settle=0.1) == [JOINT]
+    assert time.monotonic() - start >= 1.0
     peer = Context()  # another participant on the same domain: discovery over the middleware
     rclpy.init(args=[], context=peer, domain_id=context.get_domain_id())
     try:
