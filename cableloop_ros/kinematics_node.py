@@ -8,14 +8,17 @@ reproducible from its inputs; each applied input is published on ``/cableloop/ap
 stamped with its cycle (the record ``cableloop run --goals BAG`` re-drives from). Statuses
 ``cableloop_kinematics: goal`` (OK following, WARN rejected/clamped outside the workspace, ERROR
 malformed), ``...: teleop``, ``...: payload`` (ERROR malformed, cleared by the next valid one),
-``...: mechanism``.
+``...: mechanism``, ``...: compensation`` (whether the set-points include the cables' elastic
+stretch, parameter ``stretch_compensation``; WARN where the family's routing is not known to it).
 """
 from __future__ import annotations
 
 import time
 from typing import Any, Mapping
 
+from cableloop_sim.compensation import StretchCompensation
 from cableloop_sim.cycles import CycleClock
+from cableloop_sim.errors import NotApplicableError
 from cableloop_sim.reference import ReferenceGenerator
 from cableloop_sim.trajectory import Limits
 from msgs_py import topics
@@ -36,6 +39,8 @@ PARAMETERS = ParameterTable("cableloop_kinematics", [
           low_open=True),
     Param("max_payload", 1e4, "largest expected payload accepted on /cableloop/payload_wrench", "N", 0.0,
           float("inf"), low_open=True),
+    Param("stretch_compensation", True, "position set-points include every cable's elastic stretch at its planned "
+          "tension (EA = cable_stiffness, through the routing); false: rigid inverse kinematics"),
     Param("frame_id", "world", "frame of goals accepted (besides an empty one) and of the published points"),
     Param("cycle_source", "state", "state: a cycle each time the driver's joint states cross a period boundary of "
           "their stamps; timer: a timer on the node clock; external: the suite calls cycle()",
@@ -52,6 +57,8 @@ class KinematicsNode(CableloopNode):
         # the tension floor is the mechanism's min_tension (itself a read-only parameter)
         self.limits = Limits(p["max_velocity"], p["max_acceleration"], m.config["min_tension"])
         self.generator = ReferenceGenerator(m, self.limits, p["out_of_workspace"], p["teleop_timeout"])
+        self._compensation: StretchCompensation | None = None  # built on first use (a MuJoCo model)
+        self._compensation_unavailable: str | None = None
         self.period = 1.0 / p["rate"]
         self.clock = CycleClock(int(round(self.period * 1e9)))
         self.frame = p["frame_id"]
@@ -79,6 +86,27 @@ class KinematicsNode(CableloopNode):
             self.subscribe(T.JOINT_STATES, self._on_state)
         self.last_setpoint = None
         self.report_mechanism()
+        self._apply_compensation()
+
+    def _apply_compensation(self) -> None:
+        """Set the generator's stretch compensation from the parameter; status
+        ``compensation`` says whether the set-points include the cables' stretch."""
+        if not self.params["stretch_compensation"]:
+            self.generator.compensation = None
+            self.report("compensation", "OK", "stretch compensation off: rigid inverse kinematics")
+            return
+        if self._compensation is None and self._compensation_unavailable is None:
+            try:
+                self._compensation = StretchCompensation(self.mech)
+            except NotApplicableError as exc:
+                self._compensation_unavailable = str(exc)
+        if self._compensation is None:
+            self.generator.compensation = None
+            self.report("compensation", "WARN", f"stretch compensation unavailable ({self._compensation_unavailable}): "
+                        "rigid inverse kinematics")
+            return
+        self.generator.compensation = self._compensation
+        self.report("compensation", "OK", f"stretch compensation on (EA {self._compensation.cable_stiffness:g} N)")
 
     # -- parameters -----------------------------------------------------------------
     def apply_parameters(self, changed: Mapping[str, Any]) -> None:
@@ -90,6 +118,8 @@ class KinematicsNode(CableloopNode):
             self.generator.out_of_workspace = p["out_of_workspace"]
         if "teleop_timeout" in changed:
             self.generator.teleop.timeout = p["teleop_timeout"]
+        if "stretch_compensation" in changed:
+            self._apply_compensation()
         if "frame_id" in changed:
             self.frame = p["frame_id"]
         if "rate" in changed:

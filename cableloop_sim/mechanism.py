@@ -121,6 +121,16 @@ class Mechanism:
         """(actuators (N, n_act), spring deformations (N, n_spring) or None, cable lengths (N, n_cable))."""
         raise NotImplementedError
 
+    def _routing(self, P: np.ndarray, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """The routing: (actuator positions (N, n_act), spring deformations (N, n_spring) or None)
+        at which cables whose rigid lengths are ``lengths`` (N, n_cable; the ``cable_lengths`` of
+        :meth:`_ik`) hold P at P. :meth:`_ik` is this at the cables' geometric lengths; the
+        stretch compensation (:mod:`cableloop_sim.compensation`) calls it at the lengths less
+        each cable's elastic stretch. Families whose routing is not a function of these lengths
+        alone leave it undefined."""
+        raise NotApplicableError(f"{self.name}: its routing (cable lengths -> actuator positions) is not "
+                                 f"available to the stretch compensation")
+
     def _jacobian(self, P: np.ndarray) -> np.ndarray:
         """dq/dp, (N, n_act, dof)."""
         raise NotImplementedError

@@ -2,7 +2,10 @@
 the set-points and model estimates that follow from it. No ROS here; the node is plumbing.
 
 Each cycle gives the target (p, v, a), the actuator set-points (IK position, J v velocity and the
-feed-forward force of ``mech.dynamics``), and the model's cable tensions and spring forces.
+feed-forward force of ``mech.dynamics``), and the model's cable tensions and spring forces. With a
+:class:`~cableloop_sim.compensation.StretchCompensation` (``compensation``), the position set-points
+and spring estimates include every cable's elastic stretch at its planned tension, so that the
+end-effector ends at the target rather than off it by the stretch.
 """
 from __future__ import annotations
 
@@ -11,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ._arrays import as_batch
+from .compensation import StretchCompensation
 from .mechanism import Mechanism
 from .trajectory import Limits, Move, Rejection, VelocityTeleop, clamp_goal, explain, plan_move
 
@@ -48,7 +52,7 @@ class ReferenceGenerator:
     """Holds the present reference and turns goals, twists and the payload into set-points."""
 
     def __init__(self, mech: Mechanism, limits: Limits, out_of_workspace: str = "reject",
-                 teleop_timeout: float = 0.1, start=None):
+                 teleop_timeout: float = 0.1, start=None, compensation: StretchCompensation | None = None):
         if out_of_workspace not in ("reject", "clamp"):
             from .errors import InputError
             raise InputError(f"out_of_workspace must be 'reject' or 'clamp', got {out_of_workspace!r}")
@@ -57,6 +61,7 @@ class ReferenceGenerator:
         self.out_of_workspace = out_of_workspace
         self.payload = np.zeros(mech.dof)
         self._last_eval: tuple | None = None
+        self._compensation = compensation
         p = mech.home.copy() if start is None else as_batch(start, mech.dof, "start")[0][0]
         self.p, self.v, self.a = p, np.zeros(mech.dof), np.zeros(mech.dof)
         self.t: float | None = None  # time of (p, v, a)
@@ -64,6 +69,16 @@ class ReferenceGenerator:
         self.teleop = VelocityTeleop(mech, limits, timeout=teleop_timeout, p=p.copy())
         self.mode = "hold"  # hold | move | teleop
         self.last_valid_goal = p.copy()
+
+    @property
+    def compensation(self) -> StretchCompensation | None:
+        """The stretch compensation of the set-points (None: rigid inverse kinematics)."""
+        return self._compensation
+
+    @compensation.setter
+    def compensation(self, value: StretchCompensation | None) -> None:
+        self._compensation = value
+        self._last_eval = None  # the next cycle evaluates the set-points anew
 
     # -- inputs --------------------------------------------------------------------
     def set_payload(self, f_ext) -> None:
@@ -156,6 +171,9 @@ class ReferenceGenerator:
             from .errors import SolverError
             raise SolverError(f"the model is not finite at the reference {_fmt(self.p)}")
         feasible = bool(m._feasible(P, out, self.limits.f_min)[0])  # the feasibility rule
+        if self._compensation is not None:  # the cables' stretch at their planned tensions
+            q, comp_delta = self._compensation.routed(P, lengths, out[0])
+            delta = delta if comp_delta is None else comp_delta
         qdot = m._jacobian(P)[0] @ self.v
         empty = np.zeros(0)
         return Setpoint(t, self.p.copy(), self.v.copy(), self.a.copy(), q[0], qdot, f_m, lengths[0], tensions,

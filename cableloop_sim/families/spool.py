@@ -34,8 +34,12 @@ class CableSpool(Redundant, Mechanism):
         self._setup_distribution()
 
     def _ik(self, P):
-        sp = Spans.from_points(self.anchors, P)
-        return self._L0 - sp.length, None, sp.length
+        L = Spans.from_points(self.anchors, P).length
+        return self._routing(P, L)[0], None, L
+
+    def _routing(self, P, lengths):
+        """A winch reels its cable in: q = L(P_o) - L."""
+        return self._L0 - lengths, None
 
     def _jacobian(self, P):
         return Spans.from_points(self.anchors, P).unit  # (N, m, d): row j is s_j^T

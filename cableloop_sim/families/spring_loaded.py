@@ -86,9 +86,14 @@ class SpringLoadedLoops(Mechanism):
         return Ri[0, 0] * na + Ri[0, 1] * nb, Ri[1, 0] * na + Ri[1, 1] * nb
 
     def _ik(self, P):
-        sp, _, _, La, Lb = self._spans(P)
-        lm, delta = self._from_spans(La - self._L0a, Lb - self._L0b)  # e.g. (3.26)/(3.27)
+        sp = Spans.from_points(self.anchors, P)
+        lm, delta = self._routing(P, sp.length)  # e.g. (3.26)/(3.27)
         return lm, delta, sp.length
+
+    def _routing(self, P, lengths):
+        """(l_m, delta) from the pieces' span lengths |PA_i|, |PB_i| (cable order a1 b1 a2 ...):
+        n = L - L(P_o) through the inverse routing."""
+        return self._from_spans(lengths[:, 0::2] - self._L0a, lengths[:, 1::2] - self._L0b)
 
     def _rates(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(J_l, J_delta), each (N, n, d): l_m_dot = J_l p_dot, delta_dot = J_delta p_dot (6.7/6.8),

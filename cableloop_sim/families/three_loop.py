@@ -288,6 +288,10 @@ class ThreeLoopSlider(Redundant, Mechanism):
         _, lengths = self._pulls(P)
         return self._extensions(P, lengths), None, lengths.sum(axis=2)
 
+    def _routing(self, P, lengths):
+        """rho from each loop's P-side length |PA_i1| + |PA_i2| by the loop closure (2.2)/(2.3)."""
+        return self._extensions(P, lengths[..., None]), None
+
     # ----------------------------------------------------------------- Jacobians (2.4)-(2.5)
     def _jacobian(self, P):
         """d rho/dp = J_rho^-1 J_x: row i is (u_i1 + u_i2)^T / (s_i^T (v_i1 + v_i2))."""

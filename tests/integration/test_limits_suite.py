@@ -28,10 +28,10 @@ def test_a_goal_beyond_the_cable_and_slider_limits_is_rejected_naming_the_limit(
 
 def test_a_goal_just_inside_every_limit_is_accepted_and_reached(cableloop_suite_factory):
     """Along -y the slider force limit (60 N) binds first, at y = -0.194 m (the cables then carry
-    77 N of their 100 N): a goal 1 % inside it is followed and reached within 1.5 mm. (The set-points
-    do not compensate the cables' stretch, ~4 mm at 77 N for the shipped 2e4 N line over its ~1 m
-    routing, so the line here is ten times stiffer: what is tested is that the limits hold.)"""
-    h = cableloop_suite_factory(mechanism="planar_nonsymmetric", overrides={"cable_stiffness": 2.0e5, "timestep": 1.0e-4})
+    77 N of their 100 N): a goal 1 % inside it is followed and reached within 1.5 mm, with the shipped
+    2e4 N line and time step (the set-points compensate the cables' stretch, ~4 mm at 77 N over
+    their ~2 m pieces; issue 12 §1)."""
+    h = cableloop_suite_factory(mechanism="planar_nonsymmetric")
     f_min = h.suite["kinematics"].limits.f_min
     edge = boundary_along(h.mech, [0.0, -1.0], f_min=f_min)
     goal = np.array([0.0, -0.99 * edge])

@@ -133,6 +133,51 @@ def test_thresholds_and_policy_apply_at_once_and_rules_between_parameters_hold(c
     assert set(np.diff(stamps)) == {8_000_000}  # 125 Hz cycles
 
 
+def rigid_static_error(mech, goal) -> np.ndarray:
+    """The end-effector's static error (m) at ``goal`` for the rigid inverse kinematics with the
+    static feed-forward, in a Simulator alone (no ROS): what the kinematics node commanded before
+    the stretch compensation."""
+    from cableloop_sim.physics import Simulator
+
+    sim = Simulator(mech)
+    sim.set_configuration(goal)
+    sim.command(mech.inverse_kinematics(goal).actuators, effort=mech.statics(goal).actuator_forces)
+    sim.settle(max_time=4.0, velocity=1e-7)
+    return sim.state().ee_position - goal
+
+
+def test_stretch_compensation_is_on_by_default_and_a_runtime_parameter_turns_it_off(cableloop_suite_factory):
+    """Issue 12 §1: with compensation the end-effector ends on the goal (within 20 um); turned off
+    at run time the set-points are the rigid inverse kinematics (what main commands) and the
+    end-effector ends off by the cables' stretch (0.36 mm here, as the simulator alone gives for
+    those set-points); turned on again, back on target."""
+    h = cableloop_suite_factory(mechanism="planar_symmetric")
+    goal = np.array([0.1, -0.05])
+    rigid_q = h.mech.inverse_kinematics(goal).actuators
+    assert h.status("cableloop_kinematics: compensation")[0] == "OK"
+    h.publish_goal(goal)
+    h.wait_until(lambda: np.allclose(h.target(), goal, atol=1e-12), timeout=10.0, what="the path to end")
+    h.advance(1.5)
+    on = h.ee_position() - goal
+    assert np.linalg.norm(on) < 2e-5 and np.abs(h.setpoints().position - rigid_q).max() > 2e-4
+    with parameter_tool(h, NODES["kinematics"]) as (client, call):
+        assert set_one(client, call, "stretch_compensation", False) == (True, "")
+        h.advance(3.0)  # the cables' axial modes (2 % of critical) ring down to ~0.1 % of the step
+        level, message = h.status("cableloop_kinematics: compensation")
+        assert level == "OK" and "off" in message
+        np.testing.assert_array_equal(h.setpoints().position, rigid_q)
+        off = h.ee_position() - goal
+        today = rigid_static_error(h.mech, goal)  # main's set-points, in a simulator of our own
+        assert np.linalg.norm(today) > 2e-4  # the stretch, uncompensated
+        np.testing.assert_allclose(off, today, atol=0.02 * np.linalg.norm(today) + 2e-6)
+        ok, reason = set_one(client, call, "stretch_compensation", "yes")
+        assert not ok and "true or false" in reason
+        assert set_one(client, call, "stretch_compensation", True) == (True, "")
+        h.advance(1.5)
+    assert np.linalg.norm(h.ee_position() - goal) < 2e-5
+    assert "on" in h.status("cableloop_kinematics: compensation")[1]
+
+
 def test_real_time_factor_applies_at_once(cableloop_suite_factory):
     h = cableloop_suite_factory(mechanism="planar_symmetric", mode="realtime")
 
