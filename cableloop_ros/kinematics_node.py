@@ -9,7 +9,8 @@ stamped with its cycle (the record ``cableloop run --goals BAG`` re-drives from)
 ``cableloop_kinematics: goal`` (OK following, WARN rejected/clamped outside the workspace, ERROR
 malformed), ``...: teleop``, ``...: payload`` (ERROR malformed, cleared by the next valid one),
 ``...: mechanism``, ``...: compensation`` (whether the set-points include the cables' elastic
-stretch, parameter ``stretch_compensation``; WARN where the family's routing is not known to it).
+stretch, parameter ``stretch_compensation``; it says so where the family's routing is not known
+to the compensation: ``planar_decoupled``).
 """
 from __future__ import annotations
 
@@ -101,8 +102,9 @@ class KinematicsNode(CableloopNode):
             except NotApplicableError as exc:
                 self._compensation_unavailable = str(exc)
         if self._compensation is None:
+            # OK, not WARN: nothing is wrong with the robot; the set-points are today's rigid ones
             self.generator.compensation = None
-            self.report("compensation", "WARN", f"stretch compensation unavailable ({self._compensation_unavailable}): "
+            self.report("compensation", "OK", f"stretch compensation not available ({self._compensation_unavailable}): "
                         "rigid inverse kinematics")
             return
         self.generator.compensation = self._compensation
