@@ -21,6 +21,10 @@ robots the piece is 2-4 times its span). ``elastic_lengths`` is therefore given 
 default that of the simulated robot's routing (:func:`simulated_elastic_lengths`); pass a
 robot's own measured ones.
 
+The simulator's ``reset`` keeps its own placement (``Simulator.stretch_compensation``: least squares
+on MuJoCo's tendon-length Jacobian): it must place every body, the passive followers of
+``planar_decoupled`` included, which this routing does not cover; the tests check that both agree.
+
 The spring deformations the routing gives differ from the rigid ones by the stretch too; the
 planned tensions are those of the rigid deformation (a k delta change of the spring force, below
 0.1 % of the tensions for the shipped springs), which is the one approximation here.
