@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PointStamped, TwistStamped
 
+from cableloop_sim.compensation import StretchCompensation
 from msgs_py import topics
 
 MECHS = ["planar_symmetric", "spatial_symmetric"]
@@ -42,8 +43,10 @@ def test_goal_inside_the_workspace_is_reached(cableloop_suite_factory, mechanism
     h.wait_until(lambda: np.allclose(h.target(), goal, atol=1e-12), timeout=5.0, what="the path to end")
     h.advance(0.5)
     sp = h.setpoints()
-    ik = h.mech.inverse_kinematics(goal)
-    np.testing.assert_allclose(sp.position, ik.actuators, atol=1e-12)
+    # the rigid inverse kinematics plus each cable's stretch at its static tension (issue 12 §1)
+    expected = StretchCompensation(h.mech).actuator_positions(goal, h.mech.statics(goal).tensions)
+    np.testing.assert_allclose(sp.position, expected, atol=1e-12)
+    assert np.abs(sp.position - h.mech.inverse_kinematics(goal).actuators).max() > 1e-5
     np.testing.assert_allclose(sp.velocity, 0.0, atol=1e-12)
     np.testing.assert_allclose(sp.effort, h.mech.statics(goal).actuator_forces, atol=1e-9)
     assert np.linalg.norm(h.ee_position() - goal) < REACH_TOL
