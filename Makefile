@@ -23,8 +23,12 @@ $(STAMP): pyproject.toml constraints.txt .ci/venv.sh
 demo: $(STAMP)
 	$(BIN)/cableloop run
 
+# Two passes: the tests without ROS timing (model, physics, report, packaging) on both cores,
+# then the ROS suites, bags and CLI one at a time (real-time tests must not share the CPU).
+SERIAL_TESTS := tests/integration tests/bag
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile $(SERIAL_TESTS:%=--ignore=%)
+	$(BIN)/python -m pytest -q $(SERIAL_TESTS)
 
 LOWEST_PYTHON ?= $(shell sh .ci/find-python.sh 3.10)
 test-lowest:

@@ -90,7 +90,7 @@ class SpringLoadedLoops(Mechanism):
         return Ri[0, 0] * na + Ri[0, 1] * nb, Ri[1, 0] * na + Ri[1, 1] * nb
 
     def _ik(self, P):
-        sp = Spans.from_points(self.anchors, P)
+        sp = self.layout.spans(P)  # tangent points and wrapped arcs when the pulleys are round
         lm, delta = self._routing(P, sp.length)  # e.g. (3.26)/(3.27)
         return lm, delta, sp.length
 
