@@ -23,9 +23,14 @@ $(STAMP): pyproject.toml constraints.txt .ci/venv.sh
 demo: $(STAMP)
 	$(BIN)/cableloop run
 
-# Two passes: the tests without ROS timing (model, physics, report, packaging) on both cores,
-# then the ROS suites, bags and CLI one at a time (real-time tests must not share the CPU).
-SERIAL_TESTS := tests/integration tests/bag
+# Two passes: first everything that does not depend on wall-clock timing (model, physics,
+# report, packaging, lock-step suites, bag files) on both cores; then, one at a time, the tests
+# of real-time runs, signals, separate processes and recording at rate, which must not share the
+# CPU with another test.
+SERIAL_TESTS := $(addprefix tests/integration/,test_cli.py test_cli_errors.py test_driver_pacing.py \
+                  test_inputs_recorded.py test_off_the_happy_path.py test_parameters.py \
+                  test_replay_suite.py test_standalone.py) \
+                $(addprefix tests/bag/,test_crash.py test_recorder.py test_replay.py)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile $(SERIAL_TESTS:%=--ignore=%)
 	$(BIN)/python -m pytest -q $(SERIAL_TESTS)

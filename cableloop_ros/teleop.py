@@ -74,6 +74,7 @@ def run_teleop(args: argparse.Namespace) -> int:
     probe = suite.add_node(Probe(context=suite.context))
     keys = KeyMap(suite.mech.dof, args.speed)
     suite.spin_background()
+    _wait_for_kinematics(probe)
     install_signal_handlers(suite)
     tty = _RawTerminal() if sys.stdin.isatty() else None
     print(HELP, flush=True)
@@ -104,6 +105,23 @@ def run_teleop(args: argparse.Namespace) -> int:
             print(f"recorded {bag}")
     signum = getattr(suite, "stop_signal", None)
     return 0 if signum is None else 128 + int(signum)
+
+
+def _wait_for_kinematics(probe: Any, timeout: float = 10.0) -> None:
+    """Before the keys work: the twist publisher matched with the kinematics node (a new
+    process's first messages are lost until discovery is done; with --attach the node is in
+    another process)."""
+    from msgs_py import topics
+
+    from .client import matched_with
+    publisher = probe._pubs[topics.GOAL_TWIST.name]
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if matched_with(probe, publisher, topics.GOAL_TWIST.name, "cableloop_kinematics"):
+            return
+        time.sleep(0.05)
+    print(f"cableloop teleop: warning: no kinematics node on {topics.GOAL_TWIST.name} after "
+          f"{timeout:g} s; keys are sent anyway", file=sys.stderr, flush=True)
 
 
 def _read_key(timeout: float) -> str | None:

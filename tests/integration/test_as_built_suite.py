@@ -38,7 +38,10 @@ def test_only_the_driver_runs_the_robot_as_built_and_it_settles_where_the_as_bui
     the displacement the as-built model's forward kinematics predicts, within 5 %."""
     from cableloop_sim.physics import Simulator
     goal = np.array([0.15, 0.15])
-    h = cableloop_suite_factory(overrides=DAMPED, as_built=OFFSET, parameters=FAST_PATH)
+    # rigid set-points: what this test measures is the geometry the controller does not know,
+    # not the cables' stretch (issue 12's compensation, tested on its own)
+    rigid = {"kinematics": {**FAST_PATH["kinematics"], "stretch_compensation": False}}
+    h = cableloop_suite_factory(overrides=DAMPED, as_built=OFFSET, parameters=rigid)
     kin, drv, mon = h.suite["kinematics"], h.suite["driver"], h.suite["monitor"]
     nominal = h.suite.mech
     assert kin.mech is nominal and mon.mech is nominal and drv.mech is nominal
