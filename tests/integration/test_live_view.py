@@ -12,8 +12,9 @@ import threading
 
 import pytest
 
-pytest.importorskip("foxglove", reason="the live view's extra: pip install 'cableloop[foxglove]'")
-websockets = pytest.importorskip("websockets")
+# The test extra installs foxglove-sdk and websockets: a missing one is a broken set-up, not a
+# reason to skip (a skipped live-view test could never fail).
+import websockets  # noqa: E402
 
 from rclpy.serialization import deserialize_message  # noqa: E402
 
