@@ -11,13 +11,14 @@ SIGTERM), after its summary was printed and its bag closed.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import tempfile
 from pathlib import Path
 from typing import Any
 
 from cableloop_sim import DEFAULT_MECHANISM, CableloopError, available_mechanisms
+
+from .argtypes import finite_positive, number_type
 
 #: The largest ROS domain id with the default (Fast DDS / RTPS) port mapping: the ports are
 #: 7400 + 250 * domain + offsets, which must stay below 65536 (domain 233 makes the middleware
@@ -41,37 +42,19 @@ class Parser(argparse.ArgumentParser):
         self.exit(USAGE_EXIT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def domain_id_arg(text: str) -> int:
-    """argparse type of ``--domain-id``: an integer 0..:data:`MAX_DOMAIN_ID`."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a ROS domain id is an integer 0..{MAX_DOMAIN_ID}, got {text!r}") from None
-    if not 0 <= value <= MAX_DOMAIN_ID:
-        raise argparse.ArgumentTypeError(f"a ROS domain id is 0..{MAX_DOMAIN_ID} (the DDS port range), got {value}")
-    return value
-
-
-def positive_seconds(text: str) -> float:
-    """argparse type of a duration: a finite number of seconds > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive, finite number of seconds, got {text}")
-    return value
-
-
-def positive_number(text: str) -> float:
-    """argparse type of a factor (``--rate``): a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive, finite number, got {text}")
-    return value
+#: ``--domain-id``: an integer 0..:data:`MAX_DOMAIN_ID`.
+domain_id_arg = number_type(
+    int, lambda v: 0 <= v <= MAX_DOMAIN_ID, f"a ROS domain id is an integer 0..{MAX_DOMAIN_ID}, got {{text!r}}",
+    f"a ROS domain id is 0..{MAX_DOMAIN_ID} (the DDS port range), got {{value}}", "domain_id_arg")
+#: A duration: a finite number of seconds > 0.
+positive_seconds = number_type(float, finite_positive, "expected a number of seconds, got {text!r}",
+                               "must be a positive, finite number of seconds, got {text}", "positive_seconds")
+#: A factor (``--rate``): a finite number > 0.
+positive_number = number_type(float, finite_positive, "expected a number, got {text!r}",
+                              "must be a positive, finite number, got {text}", "positive_number")
+#: A TCP port: 0..65535 (0: any free port).
+port_number = number_type(int, lambda v: 0 <= v <= 65535, "a TCP port is an integer 0..65535, got {text!r}",
+                          "a TCP port is 0..65535, got {value}", "port_number")
 
 
 def domain_id(args: argparse.Namespace) -> int:
@@ -108,17 +91,6 @@ def add_suite_options(p: argparse.ArgumentParser) -> None:
     from .bag.options import add_recording_options
     add_recording_options(p)
     add_live_view_option(p)
-
-
-def port_number(text: str) -> int:
-    """argparse type of a TCP port: 0..65535 (0: any free port)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a TCP port is an integer 0..65535, got {text!r}") from None
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"a TCP port is 0..65535, got {value}")
-    return value
 
 
 def add_live_view_option(p: argparse.ArgumentParser) -> None:

@@ -23,6 +23,7 @@ from cableloop_sim.errors import InputError
 from msgs_py import topics as topic_table
 from msgs_py.topics import Topic
 
+from ..argtypes import finite_non_negative, number_type
 from .mcap_write import COMPRESSIONS
 
 
@@ -82,24 +83,10 @@ class RecordingOptions:
         return chosen
 
 
-def _byte_count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of bytes") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0 (0: no split)")
-    return value
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0 (0: no split)")
-    return value
+_byte_count = number_type(int, lambda v: v >= 0, "{text!r} is not a whole number of bytes",
+                          "{text!r} must be >= 0 (0: no split)", "_byte_count")
+_seconds = number_type(float, finite_non_negative, "{text!r} is not a number of seconds",
+                       "{text!r} must be a finite number >= 0 (0: no split)", "_seconds")
 
 
 def add_recording_options(parser: argparse.ArgumentParser) -> None:

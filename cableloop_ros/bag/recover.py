@@ -62,6 +62,16 @@ def _last_status(metadata: list[Metadata]) -> str | None:
     return None
 
 
+def _copy_channel(out: McapFile, channel: Channel, schemas: dict, written_schemas: set[int]) -> None:
+    """Write ``channel`` into ``out``, preceded by its schema the first time that is needed."""
+    if channel.schema_id not in written_schemas:
+        schema = schemas[channel.schema_id]
+        out.schema(schema.id, schema.name, schema.encoding, schema.data)
+        written_schemas.add(schema.id)
+    out.channel(channel.id, channel.topic, channel.message_encoding, channel.schema_id,
+                channel.metadata)
+
+
 def _read(path: Path, rewrite_to: Path | None) -> tuple[_FileContents, McapFile | None]:
     """One pass over a file: what it holds; with ``rewrite_to``, its readable records copied
     into a new file (still open: the caller adds the metadata records and finishes it)."""
@@ -83,12 +93,7 @@ def _read(path: Path, rewrite_to: Path | None) -> tuple[_FileContents, McapFile 
                 if channel_id not in written_channels:
                     channel = reader.channels[channel_id]
                     check_channel(path, channel, reader.schemas)
-                    if channel.schema_id not in written_schemas:
-                        schema = reader.schemas[channel.schema_id]
-                        out.schema(schema.id, schema.name, schema.encoding, schema.data)
-                        written_schemas.add(schema.id)
-                    out.channel(channel.id, channel.topic, channel.message_encoding,
-                                channel.schema_id, channel.metadata)
+                    _copy_channel(out, channel, reader.schemas, written_schemas)
                     written_channels.add(channel_id)
                 chunk.add(channel_id, sequence, log, publish, data)
                 if len(chunk.buffer) >= _CHUNK_BYTES:
@@ -112,12 +117,7 @@ def _read(path: Path, rewrite_to: Path | None) -> tuple[_FileContents, McapFile 
                            f"{reader.header.library}; recovered by cableloop")
             for channel in reader.channels.values():  # channels without a readable message
                 if channel.id not in written_channels:
-                    if channel.schema_id not in written_schemas:
-                        schema = reader.schemas[channel.schema_id]
-                        out.schema(schema.id, schema.name, schema.encoding, schema.data)
-                        written_schemas.add(schema.id)
-                    out.channel(channel.id, channel.topic, channel.message_encoding,
-                                channel.schema_id, channel.metadata)
+                    _copy_channel(out, channel, reader.schemas, written_schemas)
             out.chunk(chunk)
     except BaseException:
         if out is not None:

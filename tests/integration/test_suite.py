@@ -4,7 +4,6 @@ Lock-step mode: the simulation only advances when the test says so, so every num
 reproducible; each test gets a fresh ROS domain id from the plugin."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -13,22 +12,13 @@ from geometry_msgs.msg import PointStamped, TwistStamped
 from cableloop_sim.compensation import StretchCompensation
 from msgs_py import topics
 
+from helpers import all_finite  # noqa: E402
+
 MECHS = ["planar_symmetric", "spatial_symmetric"]
 GOALS = {"planar_symmetric": [0.1, -0.06], "spatial_symmetric": [0.06, -0.04, 0.05]}
 #: the end-effector sits within this of its goal once the path has ended: the cables stretch
 #: under ~10 N (EA = 2e4 N over ~0.5 m: ~0.3 mm) and the servos need a small error.
 REACH_TOL = 1.5e-3
-
-
-def all_finite(msg) -> bool:
-    """Every float in a message (recursively) is finite."""
-    if isinstance(msg, float):
-        return math.isfinite(msg)
-    if isinstance(msg, (list, tuple)) or type(msg).__name__ == "array":
-        return all(all_finite(x) for x in msg)
-    if hasattr(msg, "get_fields_and_field_types"):
-        return all(all_finite(getattr(msg, f)) for f in msg.get_fields_and_field_types())
-    return True
 
 
 @pytest.mark.parametrize("mechanism", MECHS)
