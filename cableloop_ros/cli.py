@@ -247,7 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     goal.add_argument("y", type=float)
     goal.add_argument("z", type=float, nargs="?")
     add_domain_option(goal)
-    goal.add_argument("--wait", type=positive_seconds, default=3.0, help="seconds to wait for the kinematics node")
+    goal.add_argument("--wait", type=positive_seconds, default=10.0,
+                      help="seconds to wait for the kinematics node to be discovered and to answer (default 10; "
+                           "it returns as soon as it has the answer)")
     goal.set_defaults(func=cmd_goal)
 
     tel = sub.add_parser("teleop", help="keyboard teleoperation (publishes /cableloop/goal_twist)")
