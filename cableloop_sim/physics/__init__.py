@@ -14,34 +14,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["ROUTINGS", "SimState", "Simulator", "build_model", "build_spec", "export_xml"]
 
-#: mechanism family -> the module of ``cableloop_sim.physics`` that lays out its routing.
-ROUTINGS: dict[str, str] = {
-    "planar_spring_loaded_symmetric": "spring_loaded",
-    "spatial_spring_loaded_symmetric": "spring_loaded",
-    "planar_spring_loaded_nonsymmetric": "spring_loaded",
-    "planar_spool_spring": "spring_loaded",
-    "planar_spool": "spool",
-    "spatial_spool": "spool",
-    "planar_three_loop": "three_loop",
-    "planar_decoupled": "decoupled",
-}
-
-
-def build_model(mech: Any, timestep: float | None = None):
-    """Build and compile the model of ``mech``: a :class:`~.builder.BuiltModel` (spec, model,
-    cable calibration)."""
-    import importlib
-
-    from ..errors import NotApplicableError
-    from .builder import ModelBuilder
-
-    family = getattr(mech, "family", "")
-    if family not in ROUTINGS:
-        raise NotApplicableError(f"{mech.name}: no MuJoCo routing for family {family!r} (known: {', '.join(ROUTINGS)})")
-    module = importlib.import_module(f"{__name__}.{ROUTINGS[family]}")
-    builder = ModelBuilder(mech, timestep)
-    module.build(builder)
-    return builder.finish()
+from .routing import ROUTINGS, build_model
 
 
 def build_spec(mech: Any, timestep: float | None = None):

@@ -49,7 +49,7 @@ import numpy as np
 
 from .._arrays import as_batch
 from ..errors import InputError, SolverError
-from . import build_model
+from .routing import build_model
 from .builder import STABILITY_TOLERANCE, _mj, step_stability
 
 

@@ -10,7 +10,8 @@ Modules: ``ch2`` ... ``ch7`` (the analyses of each chapter), ``table`` (thesis n
 ``html`` (the page), ``mechanisms`` (two thesis variants that are not shipped configs),
 ``printed`` (the thesis's printed equations, for comparison), ``core``, ``maps``, ``progress``.
 """
-from .core import REGISTRY, Analysis, MechSpec, Option, Result, analyses, get_analysis, run_analysis
+from .catalog import analyses, get_analysis, run_analysis
+from .core import REGISTRY, Analysis, MechSpec, Option, Result
 from .html import build_report
 from .table import Row, thesis_rows
 

@@ -24,7 +24,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-from .core import Analysis, Result, analyses, get_analysis, jsonable, run_analysis
+from .catalog import analyses, get_analysis, run_analysis
+from .core import Analysis, Result, jsonable
 from .progress import Progress
 from .table import AGREE, AMBIGUOUS, KNOWN, Row, status_counts, thesis_rows
 

@@ -217,7 +217,7 @@ def test_the_wheel_works_outside_the_checkout(wheel, python, tmp_path, domain_id
 
     analyses = run(cableloop, "analyze", "--list")
     assert analyses.returncode == 0, analyses.stderr[-3000:]
-    from cableloop_sim.report.core import analyses as all_analyses
+    from cableloop_sim.report import analyses as all_analyses
     assert all(a.name in analyses.stdout for a in all_analyses())
 
     (work / "test_user.py").write_text(textwrap.dedent(USER_TEST))
