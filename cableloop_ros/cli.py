@@ -24,7 +24,7 @@ from cableloop_sim.as_built import AsBuiltError
 from cableloop_sim.config import parse_overrides
 
 from .cli_common import (USAGE_EXIT, Parser, UsageError, add_domain_option, add_suite_options,
-                         check_figure_path, check_recording, default_params_file, domain_id,
+                         check_figure_path, check_recording, default_params_file, domain_id, suite_domain_id,
                          positive_seconds, start_live_view, check_live_view)
 
 #: Exit code of ``cableloop run --fail-on`` when a status reached that level (1: error, 2: usage).
@@ -54,7 +54,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     nodes = ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
     params = args.params or default_params_file()
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
-                              params_file=params, mode=mode, domain_id=domain_id(args), bag_dir=args.bag,
+                              params_file=params, mode=mode, domain_id=suite_domain_id(args), bag_dir=args.bag,
                               run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)},
                               recording=recording, as_built=args.as_built))
     mech = suite.mech

@@ -26,6 +26,9 @@ from .argtypes import finite_positive, number_type
 #: of Linux's ephemeral port range.
 MAX_DOMAIN_ID = 232
 
+#: The domain of a suite started with neither ``--domain-id`` nor ``$ROS_DOMAIN_ID`` (ROS's default).
+DEFAULT_DOMAIN = 0
+
 #: Exit code of a usage error (as argparse uses).
 USAGE_EXIT = 2
 
@@ -63,11 +66,25 @@ def domain_id(args: argparse.Namespace) -> int:
         return int(args.domain_id)
     text = os.environ.get("ROS_DOMAIN_ID", "").strip()
     if not text:
-        return 0
+        return DEFAULT_DOMAIN
     try:
         return domain_id_arg(text)
     except argparse.ArgumentTypeError as exc:
         raise UsageError(f"ROS_DOMAIN_ID: {exc}") from None
+
+
+def suite_domain_id(args: argparse.Namespace) -> int:
+    """The domain of a suite this command starts: :func:`domain_id`. A suite on the default
+    domain (the user chose none) also claims it host-wide, so that a second ``cableloop run``
+    beside the first is a clear usage error instead of two suites driving each other. A domain
+    the user named is used as given (the user, or a test holding a lease, owns it)."""
+    domain = domain_id(args)
+    if getattr(args, "domain_id", None) is None and not os.environ.get("ROS_DOMAIN_ID", "").strip():
+        from .domain_lock import claim_domain
+        reason = claim_domain(domain)
+        if reason is not None:
+            raise UsageError(reason)
+    return domain
 
 
 def add_suite_options(p: argparse.ArgumentParser) -> None:

@@ -54,20 +54,15 @@ class DomainLease:
     parallel test runs and users never share a domain."""
 
     def __init__(self) -> None:
-        import fcntl
-        import tempfile
+        from .domain_lock import try_lock
         low, high = AUTO_DOMAINS
         span = high - low + 1
         with _domain_lock:
             start = _next_domain[0]
             for k in range(span):
                 domain = low + (start + k) % span
-                path = Path(tempfile.gettempdir()) / f"cableloop-ros-domain-{domain}.lock"
-                fh = open(path, "a")
-                try:
-                    fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                except OSError:
-                    fh.close()
+                fh = try_lock(domain)
+                if fh is None:
                     continue
                 _next_domain[0] = (start + k + 1) % span  # rotate, so a just-freed id rests a while
                 self.domain_id, self._fh = domain, fh

@@ -49,7 +49,7 @@ def run_teleop(args: argparse.Namespace) -> int:
     from cableloop_sim.config import parse_overrides
 
     from .cli_common import (UsageError, check_live_view, check_recording, default_params_file,
-                             domain_id, start_live_view)
+                             start_live_view, suite_domain_id)
     from .probe import Probe
     from .suite import Suite, SuiteConfig, install_signal_handlers
 
@@ -61,7 +61,7 @@ def run_teleop(args: argparse.Namespace) -> int:
     nodes = [] if args.attach else ["kinematics", "driver", "monitor"] + (["recorder"] if record else [])
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=args.params or default_params_file(), mode="realtime",
-                              domain_id=domain_id(args), bag_dir=args.bag, run_id=args.run_id,
+                              domain_id=suite_domain_id(args), bag_dir=args.bag, run_id=args.run_id,
                               metadata={"goal_source": "teleop"},
                               recording=recording, as_built=None if args.attach else args.as_built))
     suite.start()
