@@ -46,10 +46,10 @@ cables:
   cable_damping: 2.5      # c, axial damping per unit strain rate, N s (span: c/L; about 2 % of critical for the axial mode of the end-effector)
 actuators:
   max_actuator_force: 150.0  # N (f_B = -t_i s_i^T(v_i1 + v_i2), |s_i^T(v_i1 + v_i2)| < 2)
-  servo_kp: 2000.0            # N/m: soft on purpose: a redundantly actuated robot held by stiff position servos
-                             # keeps the internal tension its set-points imply (rigid IK: 40-80 % of the
-                             # model's 1 N minimum away from home), not the feed-forward one; see the README
-  servo_kv: 40.0              # N s/m
+  servo_kp: 1.0e5           # N/m: stiffer than the cables, which set the robot's stiffness; a redundantly actuated
+                             # robot held this stiffly keeps the internal tension its set-points imply, so the
+                             # kinematics node adds each cable's stretch at its planned tension (stretch_compensation)
+  servo_kv: 80.0             # N s/m: zeta ~ 0.4 on kp, and kv h / m_actuator < 2 (stable while the force saturates)
   # travel: [0.1756, 0.5645]  # slider range, m (or one [low, high] per slider); default: the range the
   #                              footprint needs, widened 2 %
 simulation:

@@ -73,8 +73,7 @@ def test_with_ea_off_by_20_percent_the_error_is_20_percent_of_the_uncompensated_
                                   "planar_three_loop"])
 def test_the_other_routings_are_compensated_too(simulator, name):
     """Spools (q = reeled cable), the non-symmetric loops and the 3-loop closure: error at most
-    2 % of the rigid one (the 3-loop's soft shipped servos, 2000 N/m, leave ~1 %: the redundant
-    loop's tensions settle a few mN off the planned ones, and the feed-forward is the planned force)."""
+    2 % of the rigid one."""
     sim = simulator(name)
     mech = sim.mech
     comp = compensation_of(sim)
