@@ -51,12 +51,14 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     recording = check_run_arguments(args)
     mode = "lockstep" if args.fast else "realtime"
+    # real time: the simulated robot in its own process, as hardware would be (README, issue 15)
+    layout = "in-process" if mode == "lockstep" else args.layout
     nodes = ["kinematics", "driver", "monitor"] + ([] if args.no_bag else ["recorder"])
     params = args.params or default_params_file()
     suite = Suite(SuiteConfig(nodes=nodes, mechanism=args.mechanism, overrides=parse_overrides(args.set),
                               params_file=params, mode=mode, domain_id=domain_id(args), bag_dir=args.bag,
                               run_id=args.run_id, metadata={"goal_source": args.goals, "command": " ".join(sys.argv)},
-                              recording=recording, as_built=args.as_built))
+                              recording=recording, as_built=args.as_built, layout=layout))
     mech = suite.mech
     source = goal_sources.make_source(mech, args.goals, 0.0) if _reads_file(args.goals) else None
     install_signal_handlers(suite)  # before start: a signal while starting still ends in a summary
@@ -75,7 +77,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         duration = args.duration if args.duration is not None else (feeder.end_s + 2.0 if feeder.end_s else 10.0)
         built = "" if args.as_built is None else f" (simulated as built: {args.as_built})"
         print(f"cableloop run: {mech.name}{built}, goals {args.goals}, {duration:.1f} s of simulation, mode {mode}, "
-              f"domain {suite.domain_id}" + ("" if args.no_bag else f", recording to {suite.bag_path}"), flush=True)
+              f"domain {suite.domain_id}" + ("" if mode == "lockstep" else f", driver {layout}"
+                                                   + ("" if suite.driver_process is None else f" (pid {suite.driver_process.pid})"))
+              + ("" if args.no_bag else f", recording to {suite.bag_path}"), flush=True)
         if mode == "lockstep":
             suite.before_cycle(feeder.hook(suite))
             t_end = duration
@@ -97,16 +101,26 @@ def cmd_run(args: argparse.Namespace) -> int:
         suite.stop()
     summary.bag = None if bag is None else str(bag)
     print(summary.text())
+    lost = suite.driver_exit
+    if lost is not None:  # the summary and the bag cover the run up to the loss
+        print(f"cableloop run: error: {lost} at t={summary_time(summary)}; the run stopped there", file=sys.stderr)
     if bag is not None:
         print(f"open it:   cableloop bag info {bag}\nreplay it: cableloop replay {bag}")
     if getattr(suite, "stop_signal", None) is not None:
         return _signal_exit(suite)  # a stopped run reports the signal, as shells do
+    if lost is not None:
+        return 1
     failed = summary.fails(args.fail_on)
     if failed:
         names = ", ".join(f"{h.name} ({h.worst})" for h in failed)
         print(f"cableloop run: --fail-on {args.fail_on}: {names}", file=sys.stderr)
         return FAIL_ON_EXIT
     return 0
+
+
+def summary_time(summary: Any) -> str:
+    duration = getattr(summary, "duration", None)
+    return "?" if duration is None else f"{duration:.2f} s"
 
 
 def _reads_file(goals: str) -> bool:
@@ -236,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     speed = run.add_mutually_exclusive_group()
     speed.add_argument("--real-time", action="store_true", help="pace the simulation to the wall clock (default)")
     speed.add_argument("--fast", action="store_true", help="lock-step, as fast as possible, reproducible")
+    run.add_argument("--layout", choices=("driver-process", "in-process"), default="driver-process",
+                     help="real time: the simulated robot (driver) in its own process, as hardware would be "
+                          "(default), or every node in this one (lock-step always runs in process)")
     run.add_argument("--figure", help="summary figure path (default: summary.png in the bag directory; "
                                       "with --no-bag, no figure unless given)")
     run.add_argument("--fail-on", choices=("error", "warn"),

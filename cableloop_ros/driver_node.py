@@ -24,8 +24,8 @@ from cableloop_sim import ConfigError, Mechanism, SolverError
 from cableloop_sim.as_built import as_built_mechanism, load_as_built
 from cableloop_sim.physics import Simulator
 from cableloop_sim.sensors import Sensors
-from msgs_py import topics
-from msgs_py.convert import force_array, joint_state, joint_state_arrays, point_stamped, time_msg, time_ns, wrench_stamped
+from msgs_py import topics, wire
+from msgs_py.convert import force_array, joint_state_arrays, time_msg, time_ns, wrench_stamped
 from msgs_py.errors import MessageError
 from msgs_py.markers import cable_marker, marker_array, pulley_markers
 
@@ -102,12 +102,15 @@ class DriverNode(CableloopNode):
             self.publisher(T.EE_POSITION)
         self._pub_mk, self._pub_clock = self.publisher(T.MARKERS), self.publisher(T.CLOCK)
         self._pub_applied = self.publisher(T.APPLIED_DISTURBANCE)
-        self.subscribe(T.SLIDER_SETPOINTS, self._on_setpoint)
+        self._decode_setpoint = wire.JointStateDecoder()
+        self.subscribe(T.SLIDER_SETPOINTS, self._on_setpoint, raw=True)
         self.subscribe(T.DISTURBANCE_WRENCH, self._on_disturbance)
         self.joint_names = m.actuator_names + m.spring_names + ["ee_x", "ee_y", "ee_z"][: m.dof]
         self._wall0: float | None = None
+        self._pulley_cache: tuple | None = None
         self._timer = None
         self._start_timer()
+        self._report_pacing()
         self.report_mechanism()
         self.report("simulation", "OK", f"{m.name} at home, time step {self.dt:g} s")
         self.publish_state()
@@ -122,6 +125,13 @@ class DriverNode(CableloopNode):
         self.steps_per_publish = max(1, int(round(1.0 / (p["publish_rate"] * self.dt))))
         self.marker_every = max(1, int(round(p["publish_rate"] / p["marker_rate"])))
         self.frame = p["frame_id"]
+
+    def _report_pacing(self) -> None:
+        """Status ``pacing``: the mode and real-time factor the monitor judges the achieved pace
+        against (its ``driver`` status WARNs with the achieved factor when it falls behind)."""
+        mode, rtf = self.params["mode"], self.params["real_time_factor"]
+        text = f"paced to the wall clock at {rtf:g}x" if mode == "realtime" else f"{mode}: not paced to the wall clock"
+        self.report("pacing", "OK", text, {"mode": mode, "real_time_factor": rtf})
 
     def _start_timer(self) -> None:
         if self._timer is not None:
@@ -139,11 +149,13 @@ class DriverNode(CableloopNode):
         if {"publish_rate", "real_time_factor"} & set(changed):
             self._wall0 = None  # re-anchor the pacing at the present simulation time
             self._start_timer()
+            self._report_pacing()
 
     # -- inputs ---------------------------------------------------------------------
     @guarded("setpoint", "slider set-point rejected: {error}")
-    def _on_setpoint(self, msg) -> None:
+    def _on_setpoint(self, data) -> None:
         self.setpoint_messages += 1
+        msg = self._decode_setpoint(data) if isinstance(data, bytes) else data
         arrays = joint_state_arrays(msg, self.mech.actuator_names)
         if arrays.position is None:
             raise MessageError("position: a slider set-point needs positions")
@@ -241,15 +253,16 @@ class DriverNode(CableloopNode):
         r = self.sensors.read(st)  # encoders, load cells, motion capture (cableloop_sim.sensors)
         stamp = int(round(st.time * 1e9))
         self._stamp_ns = stamp
-        self._pub_clock.publish(topics.CLOCK.msg_class(clock=time_msg(stamp)))
+        # CDR bytes written directly (msgs_py.wire): building rclpy messages cost more than the physics
+        self._pub_clock.publish(wire.encode_clock(stamp))
         pos = np.concatenate([r.actuator_positions, r.spring_deformations, r.ee_position])
         vel = np.concatenate([r.actuator_velocities, np.zeros(len(m.spring_names)), st.ee_velocity])
         eff = np.concatenate([st.actuator_forces, st.spring_forces, np.zeros(m.dof)])
-        self._pub_js.publish(joint_state(self.joint_names, pos, vel, eff, stamp))
+        self._pub_js.publish(wire.encode_joint_state(self.joint_names, pos, vel, eff, stamp))
         lengths = [st.cable_lengths[n] for n in m.cable_names]
         tensions = r.tensions.tolist()
-        self._pub_ten.publish(joint_state(m.cable_names, lengths, None, tensions, stamp))
-        self._pub_ee.publish(point_stamped(r.ee_position, self.frame, stamp))
+        self._pub_ten.publish(wire.encode_joint_state(m.cable_names, lengths, None, tensions, stamp))
+        self._pub_ee.publish(wire.encode_point_stamped(r.ee_position, self.frame, stamp))
         if self.publishes % self.marker_every == 0:
             self._publish_markers(st, stamp, tensions)
         self.publishes += 1
@@ -267,9 +280,21 @@ class DriverNode(CableloopNode):
         span_tension = np.asarray(tensions)[cable]
         slack = float(m.config["min_tension"])
         taut = max(2 * slack, float(np.median(span_tension)), 1e-6 + slack)
-        markers = pulley_markers(ends, self.frame, stamp)
+        markers = self._pulley_markers(ends, stamp)
         markers.append(cable_marker(np.stack([starts, ends], axis=1), span_tension, slack, taut, self.frame, stamp))
         self._pub_mk.publish(marker_array(markers))
+
+    def _pulley_markers(self, ends: np.ndarray, stamp: int) -> list:
+        """The pulley spheres: built again only when a pulley moved (on a slider or carriage)
+        or the frame changed; otherwise the same markers with the new stamp (building a Marker
+        costs ~0.3 ms here, a cycle's budget is 4 ms)."""
+        cached = self._pulley_cache
+        if cached is None or cached[0] != self.frame or not np.array_equal(cached[1], ends):
+            cached = self._pulley_cache = (self.frame, np.array(ends), pulley_markers(ends, self.frame, stamp))
+        t = time_msg(stamp)
+        for marker in cached[2]:
+            marker.header.stamp = t
+        return list(cached[2])
 
 
 def main(args: list[str] | None = None) -> None:

@@ -22,8 +22,8 @@ from cableloop_sim.cycles import CycleClock
 from cableloop_sim.errors import NotApplicableError
 from cableloop_sim.reference import ReferenceGenerator
 from cableloop_sim.trajectory import Limits
-from msgs_py import topics
-from msgs_py.convert import (force_array, joint_state, point_array, point_stamped, time_ns, twist_linear, twist_stamped,
+from msgs_py import topics, wire
+from msgs_py.convert import (force_array, point_array, point_stamped, time_ns, twist_linear, twist_stamped,
                              wrench_stamped)
 from msgs_py.errors import MessageError
 
@@ -84,7 +84,7 @@ class KinematicsNode(CableloopNode):
         elif p["cycle_source"] == "state":
             # Timers on simulation time fire irregularly when /clock jumps (and /clock is best
             # effort); the driver's reliable state stream keeps the cycles on its time grid.
-            self.subscribe(T.JOINT_STATES, self._on_state)
+            self.subscribe(T.JOINT_STATES, self._on_state, raw=True)  # only its stamp is read
         self.last_setpoint = None
         self.report_mechanism()
         self._apply_compensation()
@@ -197,8 +197,8 @@ class KinematicsNode(CableloopNode):
                 reports.append(("goal", level, res.message, values))
         return reports
 
-    def _on_state(self, msg) -> None:
-        due = self.clock.due(time_ns(msg.header.stamp))
+    def _on_state(self, data) -> None:
+        due = self.clock.due(wire.stamp_ns_of(data) if isinstance(data, bytes) else time_ns(data.header.stamp))
         if due is not None:
             self.cycle(now_ns=due)
 
@@ -218,14 +218,16 @@ class KinematicsNode(CableloopNode):
         elif was_stopped and not stopped and self.status_level("teleop") == "WARN":
             reports.append(("teleop", "OK", f"teleop free of the workspace boundary at {self._here()}"))
         m = self.mech
-        self._pub_set.publish(joint_state(m.actuator_names, sp.actuator_positions, sp.actuator_velocities,
-                                          sp.actuator_forces, stamp))  # first: the driver waits for it
+        # CDR bytes written directly (msgs_py.wire): rclpy message objects cost ~0.1 ms each
+        self._pub_set.publish(wire.encode_joint_state(m.actuator_names, sp.actuator_positions, sp.actuator_velocities,
+                                                      sp.actuator_forces, stamp))  # first: the driver waits for it
         if goal_in is not None:
             self.last_goal_timing = (goal_in, time.perf_counter())
-        self._pub_target.publish(point_stamped(sp.position, self.frame, stamp))
-        self._pub_ten.publish(joint_state(m.cable_names, sp.cable_lengths, None, sp.tensions, stamp))
+        self._pub_target.publish(wire.encode_point_stamped(sp.position, self.frame, stamp))
+        self._pub_ten.publish(wire.encode_joint_state(m.cable_names, sp.cable_lengths, None, sp.tensions, stamp))
         if m.spring_names:
-            self._pub_spr.publish(joint_state(m.spring_names, sp.spring_deformations, None, sp.spring_forces, stamp))
+            self._pub_spr.publish(wire.encode_joint_state(m.spring_names, sp.spring_deformations, None,
+                                                          sp.spring_forces, stamp))
         for report in reports:
             self.report(*report, always=report[0] == "goal")
         self.flush_statuses()

@@ -14,9 +14,9 @@ import time
 from typing import Any, Mapping
 
 from cableloop_sim import ConfigError, InputError
-from cableloop_sim.supervision import (LivenessCheck, MechanismCheck, SlackCheck, SlackRule, Status, TensionCheck,
-                                       TrackingCheck, WorkspaceCheck)
-from msgs_py import topics
+from cableloop_sim.supervision import (LivenessCheck, MechanismCheck, PaceCheck, SlackCheck, SlackRule, Status,
+                                       TensionCheck, TrackingCheck, WorkspaceCheck)
+from msgs_py import topics, wire
 from msgs_py.convert import force_array, joint_state_arrays, point_array, time_ns
 from msgs_py.diagnostics import diagnostic_array, diagnostic_status, level_name, status_values
 from msgs_py.topics import (CABLE_SLACK, CABLE_TENSION, DRIVER, MECHANISM, TRACKING, WORKSPACE,
@@ -57,6 +57,7 @@ class MonitorNode(CableloopNode):
         self.workspace = WorkspaceCheck(m, 0.0)
         self.tracking = TrackingCheck(p["tracking_warn"], p["tracking_error"], hold=p["clear_after"])
         self.liveness = LivenessCheck(p["driver_timeout"])
+        self.pace = PaceCheck()  # its target comes from the driver's 'pacing' status
         self.mechanism = MechanismCheck(self.get_name(), m.name, self.identity, p["mechanism_timeout"])
         now = time.monotonic()
         self.statuses: dict[str, Status] = {
@@ -67,10 +68,13 @@ class MonitorNode(CableloopNode):
         self._workspace_dirty = False  # a goal answer changed what the workspace status says
         self.last_state_ns = -1  # stamp of the latest measured tensions (lock-step waits on it)
         T = topics
-        for t, cb in ((T.CABLE_TENSIONS, self._on_tensions), (T.EE_POSITION, self._on_position),
-                      (T.TARGET, self._on_target), (T.JOINT_STATES, self._on_joint_states),
-                      (T.DIAGNOSTICS, self._on_diagnostics), (T.APPLIED_PAYLOAD, self._on_payload)):
-            self.subscribe(t, cb)
+        # the per-cycle streams as CDR bytes, read by msgs_py.wire (rclpy's own decoding of every
+        # message was most of this node's time)
+        self._decode_tensions = wire.JointStateDecoder()
+        for t, cb, raw in ((T.CABLE_TENSIONS, self._on_tensions, True), (T.EE_POSITION, self._on_position, True),
+                           (T.TARGET, self._on_target, True), (T.JOINT_STATES, self._on_joint_states, True),
+                           (T.DIAGNOSTICS, self._on_diagnostics, False), (T.APPLIED_PAYLOAD, self._on_payload, False)):
+            self.subscribe(t, cb, raw=raw)
         self._timer = self.create_timer(1.0 / p["rate"], self._tick, clock=self._steady)
         self.publish_all()
 
@@ -105,6 +109,8 @@ class MonitorNode(CableloopNode):
     @guarded("input")
     def _on_tensions(self, msg) -> None:
         self.liveness.beat(time.monotonic())
+        if isinstance(msg, bytes):
+            msg = self._decode_tensions(msg)
         arrays = joint_state_arrays(msg, self.mech.cable_names)
         tensions = dict(zip(self.mech.cable_names, arrays.effort))
         t = time_ns(msg.header.stamp) * 1e-9
@@ -115,6 +121,8 @@ class MonitorNode(CableloopNode):
     @guarded("input")
     def _on_position(self, msg) -> None:
         self.liveness.beat(time.monotonic())
+        if isinstance(msg, bytes):
+            msg = wire.decode_point_stamped(msg)
         p = point_array(msg, self.mech.dof, frame_ids=None)
         stamp = time_ns(msg.header.stamp)
         if self._workspace_dirty or stamp - self._last_workspace_ns >= self.params["workspace_period"] * 1e9 - 1:
@@ -125,12 +133,24 @@ class MonitorNode(CableloopNode):
 
     @guarded("input")
     def _on_target(self, msg) -> None:
+        if isinstance(msg, bytes):
+            msg = wire.decode_point_stamped(msg)
         self._set(TRACKING, self.tracking.update(target=point_array(msg, self.mech.dof, frame_ids=None)))
 
     @guarded("input")
     def _on_joint_states(self, msg) -> None:
-        self.liveness.beat(time.monotonic())
-        self._set(DRIVER, self.liveness.status(time.monotonic()))
+        now = time.monotonic()
+        self.liveness.beat(now)
+        self.pace.beat(now, (wire.stamp_ns_of(msg) if isinstance(msg, bytes) else time_ns(msg.header.stamp)) * 1e-9)
+        self._set(DRIVER, self._driver_status(now))
+
+    def _driver_status(self, now: float) -> Status:
+        """STALE without state; else WARN with the achieved real-time factor when a real-time
+        driver falls behind its target (:class:`~cableloop_sim.supervision.PaceCheck`)."""
+        alive = self.liveness.status(now)
+        if alive.level != "OK":
+            return alive
+        return self.pace.status(now) or alive
 
     @guarded("input")
     def _on_payload(self, msg) -> None:
@@ -151,6 +171,10 @@ class MonitorNode(CableloopNode):
                     # costs one statics check, not one each
                     self.workspace.goal_status(level, status.message)
                     self._workspace_dirty = True
+            elif status.name == "cableloop_driver: pacing":
+                values = status_values(status)
+                target = values.get("real_time_factor") if values.get("mode") == "realtime" else None
+                self.pace.set_target(None if target is None else float(target))
             elif what == MECHANISM and node != self.get_name():
                 values = status_values(status)
                 if "mechanism_id" in values:
@@ -166,7 +190,7 @@ class MonitorNode(CableloopNode):
     @guarded("internal")
     def _tick(self) -> None:
         now = time.monotonic()
-        self.statuses[DRIVER] = self.liveness.status(now)
+        self._set(DRIVER, self._driver_status(now))
         self.statuses[MECHANISM] = self.mechanism.status(now)
         if self._workspace_dirty:
             self._workspace_dirty = False

@@ -123,9 +123,10 @@ class CableloopNode(Node):
         """A publisher of a contract topic (its type and QoS from ``msgs_py.topics``)."""
         return self.create_publisher(topic.msg_class, topic.name, topic.qos)
 
-    def subscribe(self, topic: Topic, callback: Callable[[Any], None]) -> Any:
-        """A subscription to a contract topic (its type and QoS from ``msgs_py.topics``)."""
-        return self.create_subscription(topic.msg_class, topic.name, callback, topic.qos)
+    def subscribe(self, topic: Topic, callback: Callable[[Any], None], raw: bool = False) -> Any:
+        """A subscription to a contract topic (its type and QoS from ``msgs_py.topics``);
+        ``raw``: the callback gets the CDR bytes (for :mod:`msgs_py.wire`'s decoders)."""
+        return self.create_subscription(topic.msg_class, topic.name, callback, topic.qos, raw=raw)
 
     def stamp_ns(self) -> int:
         return self.get_clock().now().nanoseconds

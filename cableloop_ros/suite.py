@@ -35,6 +35,7 @@ from cableloop_sim import DEFAULT_MECHANISM, CableloopError, load_mechanism
 from cableloop_sim.as_built import AsBuilt, as_built_mechanism, load_as_built, parse_as_built
 
 MODES = ("realtime", "lockstep", "fast")
+LAYOUTS = ("in-process", "driver-process")
 #: The monitor's driver timeout (wall clock) in lock-step suites, unless a value is given.
 LOCKSTEP_DRIVER_TIMEOUT = 5.0
 NODE_KINDS = ("kinematics", "driver", "monitor", "recorder")
@@ -139,6 +140,9 @@ class SuiteConfig:
     #: the simulated robot as built: an as-built file (path) or its deviations (mapping); None:
     #: the nominal mechanism. Only the driver runs it; kinematics and monitor keep the nominal.
     as_built: str | os.PathLike[str] | Mapping[str, Any] | None = None
+    #: where the driver runs: "in-process" (on the suite's executor; needed by lock-step) or
+    #: "driver-process" (its own process, as the hardware would be: real-time and fast modes)
+    layout: str = "in-process"
 
 
 def _as_built(value: Any) -> AsBuilt | None:
@@ -167,6 +171,10 @@ class Suite:
         self.config = config or SuiteConfig(**kwargs)
         if self.config.mode not in MODES:
             raise SuiteError(f"mode must be one of {MODES}, got {self.config.mode!r}")
+        if self.config.layout not in LAYOUTS:
+            raise SuiteError(f"layout must be one of {LAYOUTS}, got {self.config.layout!r}")
+        if self.config.layout == "driver-process" and self.config.mode == "lockstep":
+            raise SuiteError("a lock-step suite steps its driver itself: use layout 'in-process'")
         unknown = [n for n in self.config.nodes if n not in NODE_KINDS]
         if unknown:
             raise SuiteError(f"unknown node kind(s) {unknown}; known: {NODE_KINDS}")
@@ -181,6 +189,8 @@ class Suite:
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self.recorder: Any = None  # a RecorderProcess when "recorder" is among the nodes
+        self.driver_process: Any = None  # a DriverProcess with layout "driver-process"
+        self._driver_lost: str | None = None
         self._lease: DomainLease | None = None
         name, overrides = (None, {}) if not self.config.params_file else params_file_mechanism(self.config.params_file)
         self.mechanism_name = self.config.mechanism or name or DEFAULT_MECHANISM
@@ -218,10 +228,14 @@ class Suite:
         try:
             if "recorder" in self.config.nodes:
                 self._start_recorder()
+            if "driver" in self.config.nodes and self.config.layout == "driver-process":
+                self._start_driver_process()
             for kind in ("driver", "kinematics", "monitor"):  # driver first: it owns the clock
-                if kind in self.config.nodes:
+                if kind in self.config.nodes and not (kind == "driver" and self.driver_process is not None):
                     self.nodes[kind] = self._make(kind)
                     self.executor.add_node(self.nodes[kind])
+            if self.driver_process is not None:
+                self._wait_for_driver()
             if self.recorder is not None:
                 self._wait_for_recorder()
         except Exception:
@@ -229,7 +243,39 @@ class Suite:
             raise
         return self
 
+    def _start_driver_process(self) -> None:
+        """The driver in its own process (same domain, same parameters as in process)."""
+        from .driver_process import DriverProcess, DriverProcessError
+        cfg = self.config
+        self.driver_process = DriverProcess(self.domain_id, self.mechanism_name, self.overrides,
+                                            self._node_params("driver"), cfg.params_file,
+                                            cfg.as_built if cfg.as_built is not None else self._as_built_path)
+        try:
+            self.driver_process.start()
+        except DriverProcessError as exc:
+            self.driver_process = None
+            raise SuiteError(str(exc)) from None
+
+    @property
+    def driver_exit(self) -> str | None:
+        """Why the driver process ended unasked (None while it runs, or in process)."""
+        if self._driver_lost is not None:
+            return self._driver_lost
+        return None if self.driver_process is None else self.driver_process.exit_reason
+
     def _node_kwargs(self, kind: str) -> dict[str, Any]:
+        cfg = self.config
+        params = self._node_params(kind)
+        kwargs: dict[str, Any] = {"context": self.context,
+                                  "parameter_overrides": [Parameter(k, value=v) for k, v in
+                                                          ((k, _ros_value(v)) for k, v in params.items())
+                                                          if v is not None]}
+        if cfg.params_file:
+            kwargs["cli_args"] = ["--ros-args", "--params-file", str(cfg.params_file)]
+        return kwargs
+
+    def _node_params(self, kind: str) -> dict[str, Any]:
+        """The parameter overrides a node of ``kind`` starts with (besides the parameter file)."""
         cfg = self.config
         params: dict[str, Any] = {"mechanism": self.mechanism_name, **self.overrides}
         if kind != "driver":
@@ -246,13 +292,7 @@ class Suite:
             # busy host as a dead driver. An explicit value (file or parameters) still wins.
             params["driver_timeout"] = LOCKSTEP_DRIVER_TIMEOUT
         params.update(cfg.parameters.get(kind, {}))
-        kwargs: dict[str, Any] = {"context": self.context,
-                                  "parameter_overrides": [Parameter(k, value=v) for k, v in
-                                                          ((k, _ros_value(v)) for k, v in params.items())
-                                                          if v is not None]}
-        if cfg.params_file:
-            kwargs["cli_args"] = ["--ros-args", "--params-file", str(cfg.params_file)]
-        return kwargs
+        return params
 
     def _file_sets(self, node: str, key: str) -> bool:
         """Whether the parameter file sets ``key`` for ``node`` (its block or ``/**``)."""
@@ -282,6 +322,24 @@ class Suite:
                 **as_built_metadata(self.as_built, self.robot), **dict(cfg.metadata)}
         self.recorder = RecorderProcess(self.domain_id, cfg.bag_dir or "bags", cfg.run_id, meta,
                                         cfg.recording).start()
+
+    def _wait_for_driver(self, timeout: float = 20.0) -> None:
+        """Until the driver process's state reaches the suite and it subscribes to the
+        set-points (else the first goals' set-points would go nowhere)."""
+        from msgs_py import topics
+        probe = next(iter(self.nodes.values()), None)
+        if probe is None:
+            return
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if not self.driver_process.alive:
+                raise SuiteError(f"{self.driver_exit} while starting")
+            subscribed = any(i.node_name == "cableloop_driver"
+                             for i in probe.get_subscriptions_info_by_topic(topics.SLIDER_SETPOINTS.name))
+            if subscribed and self.sim_time_ns > 0:
+                return
+            self.drain(0.02)
+        raise SuiteError(f"the driver process did not reach the suite in domain {self.domain_id} within {timeout:g} s")
 
     def _wait_for_recorder(self, timeout: float = 10.0) -> None:
         """Until the recorder's subscriptions are matched by the suite's publishers."""
@@ -331,6 +389,9 @@ class Suite:
             except Exception:  # noqa: BLE001 - already shut down (e.g. by a signal)
                 pass
             self.context = None
+        if self.driver_process is not None:
+            self._driver_lost = self.driver_process.exit_reason  # before stop(): it asks the child to end
+            self.driver_process.stop()
         if self.recorder is not None:
             self.recorder_stats = self.recorder.stop()  # after the nodes: nothing more to hear
         if self._lease is not None:
@@ -346,7 +407,16 @@ class Suite:
 
     @property
     def sim_time_ns(self) -> int:
-        return self["driver"].sim_time_ns()
+        """Simulation time of the driver's latest state (heard by the monitor or the kinematics
+        node when the driver runs in its own process)."""
+        if self.driver_process is None:
+            return self["driver"].sim_time_ns()
+        heard = [-1]
+        if "monitor" in self.nodes:
+            heard.append(self.nodes["monitor"].last_state_ns)
+        if "kinematics" in self.nodes and self.nodes["kinematics"].clock.last_ns is not None:
+            heard.append(self.nodes["kinematics"].clock.last_ns)
+        return max(0, max(heard))
 
     @property
     def bag_path(self) -> Path | None:
@@ -385,6 +455,8 @@ class Suite:
             while not self._stop.is_set() and (end is None or time.monotonic() < end):
                 if should_stop is not None and should_stop():
                     break
+                if self.driver_process is not None and not self.driver_process.alive:
+                    break  # a dead driver ends the run (see driver_exit); nothing moves any more
                 self.executor.spin_once(timeout_sec=0.01)
         except ExternalShutdownException:
             pass

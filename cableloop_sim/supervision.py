@@ -4,6 +4,7 @@ runs the same mechanism. Each check turns measurements into a :class:`Status` (l
 the monitor node only converts them to ``diagnostic_msgs`` and publishes."""
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -412,6 +413,59 @@ class LivenessCheck:
             return Status("STALE", f"no state from the driver for {age:.2f} s (timeout {self.timeout:g} s)",
                           {"age_s": round(age, 3)})
         return Status("OK", "driver publishing", {"age_s": round(age, 3)})
+
+
+class PaceCheck:
+    """Whether a real-time driver keeps to its real-time factor: the achieved factor is the
+    simulation time its states advanced over the last ``window`` seconds of wall clock
+    (their stamps against their arrival). WARN once it falls below ``warn`` of the target
+    (the host cannot keep up: set-points come late, tracking suffers), OK again at ``release``
+    of it. Nothing is judged without a target (lock-step, fast mode)."""
+
+    def __init__(self, window: float = 1.0, warn: float = 0.9, release: float = 0.95):
+        self.window, self.warn, self.release = float(window), float(warn), float(release)
+        self.target: float | None = None
+        self.samples: deque[tuple[float, float]] = deque()
+        self.slow = False
+        self.achieved: float | None = None
+
+    def set_target(self, target: float | None) -> None:
+        if target != self.target:
+            self.target, self.slow, self.achieved = target, False, None
+            self.samples.clear()
+
+    def beat(self, wall: float, sim: float) -> None:
+        if self.target is None:
+            return
+        if self.samples and sim < self.samples[-1][1]:
+            self.samples.clear()  # the clock went back (a restarted driver)
+        self.samples.append((wall, sim))
+        while self.samples and wall - self.samples[0][0] > self.window:
+            self.samples.popleft()
+
+    def judge(self, wall: float) -> bool | None:
+        """Update the verdict (True: too slow); None while there is nothing to judge."""
+        if self.target is None or len(self.samples) < 2:
+            return None
+        (w0, s0), (w1, s1) = self.samples[0], self.samples[-1]
+        span = max(wall, w1) - w0  # no state since w1 counts as time without progress
+        if span < 0.5 * self.window:
+            return None
+        self.achieved = (s1 - s0) / span
+        ratio = self.achieved / self.target
+        if not self.slow and ratio < self.warn:
+            self.slow = True
+        elif self.slow and ratio >= self.release:
+            self.slow = False
+        return self.slow
+
+    def status(self, wall: float) -> Status | None:
+        """WARN with the achieved factor while too slow; None when OK or not judged."""
+        if self.judge(wall):
+            return Status("WARN", f"driver runs at {self.achieved:.2f}x real time (target {self.target:g}x): "
+                          "this host cannot keep up, set-points arrive late",
+                          {"achieved_rtf": round(self.achieved, 3), "target_rtf": self.target})
+        return None
 
 
 class MechanismCheck:
