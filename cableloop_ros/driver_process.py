@@ -57,6 +57,14 @@ class DriverProcess:
             raise DriverProcessError(f"the driver process failed to start: {value}")
         return self
 
+    def go(self) -> None:
+        """Start the clock: the child holds its simulation at t = 0 until the suite's nodes are
+        up (building them takes seconds on a busy host; the robot must not run ahead of them)."""
+        try:
+            self._conn.send(("go", None))
+        except (BrokenPipeError, OSError):
+            pass
+
     @property
     def alive(self) -> bool:
         return self._proc is not None and self._proc.is_alive()
@@ -136,6 +144,9 @@ def _child_main(spec: dict[str, Any], conn: Any) -> None:
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
         rclpy.shutdown(context=ctx)
         return
+    held = node._timer is not None
+    if held:
+        node._timer.cancel()  # until "go" (DriverProcess.go)
     executor = EventsExecutor(context=ctx)
     executor.add_node(node)
     conn.send(("ready", {"pid": os.getpid()}))
@@ -149,6 +160,10 @@ def _child_main(spec: dict[str, Any], conn: Any) -> None:
                     kind = "stop"
                 if kind == "stop":
                     break
+                if kind == "go" and held:
+                    held = False
+                    node._wall0 = None  # the pacing starts now
+                    node._timer.reset()
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
     finally:

@@ -336,7 +336,13 @@ class Suite:
                 raise SuiteError(f"{self.driver_exit} while starting")
             subscribed = any(i.node_name == "cableloop_driver"
                              for i in probe.get_subscriptions_info_by_topic(topics.SLIDER_SETPOINTS.name))
-            if subscribed and self.sim_time_ns > 0:
+            publishing = any(i.node_name == "cableloop_driver"
+                             for i in probe.get_publishers_info_by_topic(topics.JOINT_STATES.name))
+            if subscribed and publishing:
+                self.drain(0.05)  # discovery seen: give the matching a moment
+                self.driver_process.go()
+                self.wait_until(lambda: self.sim_time_ns > 0 or not self.driver_process.alive,
+                                max(1.0, deadline - time.monotonic()), "the driver's first state")
                 return
             self.drain(0.02)
         raise SuiteError(f"the driver process did not reach the suite in domain {self.domain_id} within {timeout:g} s")
