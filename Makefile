@@ -29,7 +29,7 @@ demo: $(STAMP)
 # CPU with another test.
 SERIAL_TESTS := $(addprefix tests/integration/,test_cli.py test_cli_errors.py test_driver_pacing.py \
                   test_inputs_recorded.py test_off_the_happy_path.py test_parameters.py \
-                  test_replay_suite.py test_standalone.py) \
+                  test_realtime_layout.py test_replay_suite.py test_standalone.py) \
                 $(addprefix tests/bag/,test_crash.py test_recorder.py test_replay.py)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile $(SERIAL_TESTS:%=--ignore=%)
