@@ -39,6 +39,10 @@ PARAMETERS = ParameterTable("cableloop_driver", [
     Param("marker_rate", 30.0, "rate of /cableloop/markers, in simulation time", "Hz", 0.0, 1e5, low_open=True),
     Param("frame_id", "world", "frame of the published positions and markers"),
     Param("real_time_factor", 1.0, "realtime mode: simulated seconds per wall-clock second", "", 0.0, 1000.0, low_open=True),
+    Param("max_setpoint_lag", 0.025, "realtime mode: the simulated robot holds its clock while its last set-point "
+          "arrived longer ago than this in simulated time, so that a controller that cannot keep up slows the "
+          "simulation (the monitor's driver status WARNs with the achieved real-time factor) instead of leaving "
+          "the stiff servos on stale set-points; 0: never holds, as hardware", "s", 0.0, 10.0),
     Param("fast_publish_rate", 20.0, "fast mode: how often the state is published, in wall-clock time", "Hz",
           0.0, 1e4, low_open=True),
     Param("max_disturbance", 1e4, "largest disturbance force accepted; a larger one is refused as an input error "
@@ -52,6 +56,8 @@ SETPOINT_LIMIT = 1e6
 #: Longest a set-point is extrapolated with its velocity (s): a stale or oddly stamped one is
 #: held, not run away with.
 EXTRAPOLATE_AT_MOST = 0.1
+#: A set-point stamp within this of the simulated time (s) is on the robot's clock (see _on_setpoint).
+STAMP_ON_OUR_CLOCK = 1.0
 CATCH_UP_CHUNKS = 3  # publish periods a real-time tick steps at once when it is late
 RECOVERED_AFTER = 1.0  # s of simulation without divergence before ``simulation`` is OK again
 
@@ -93,6 +99,8 @@ class DriverNode(CableloopNode):
         self.setpoint_messages = 0  # all
         self.inputs_received = 0  # disturbances (lock-step suites wait for them)
         self.last_setpoint_stamp = -1
+        self._setpoint_arrived: float | None = None  # simulated time the last set-point answers
+        self.clock_holds = 0  # real-time ticks the clock was held for a set-point (max_setpoint_lag)
         self.publishes = 0
         self._diverged_at: float | None = None
         self._t0_sim = self.sim.time
@@ -168,6 +176,11 @@ class DriverNode(CableloopNode):
         self._setpoint = (stamp * 1e-9, arrays.position, arrays.velocity, arrays.effort)
         self.setpoints_received += 1
         self.last_setpoint_stamp = stamp
+        # the simulated time the set-point answers: its stamp when that is on this robot's clock
+        # (the kinematics node stamps each one with the state it answers, so one computed from a
+        # queued, older state counts as late), else (unstamped, wall-clock or far-off stamps) its arrival
+        t_sp, now = stamp * 1e-9, self.sim.time
+        self._setpoint_arrived = t_sp if stamp > 0 and abs(t_sp - now) <= STAMP_ON_OUR_CLOCK else now
 
     @guarded("disturbance", "disturbance rejected: {error}; keeping the present force")
     def _on_disturbance(self, msg) -> None:
@@ -225,7 +238,22 @@ class DriverNode(CableloopNode):
         if self._wall0 is None:
             self._wall0 = now - (self.sim.time - self._t0_sim) / rtf
         due = (now - self._wall0) * rtf - (self.sim.time - self._t0_sim)
-        self._run(catch_up(int(due / (self.steps_per_publish * self.dt) + 1e-9)))
+        for _ in range(catch_up(int(due / (self.steps_per_publish * self.dt) + 1e-9))):
+            if self._waiting_for_setpoint():
+                # the controller is behind: hold the clock rather than run the stiff servos on a
+                # stale set-point (a 50 ms lag at 0.1 m/s is 5 mm of error and, at kp = 1e6 N/m,
+                # kilonewtons); pace on from here once it answers, with no burst to catch up
+                self._wall0 = None
+                self.clock_holds += 1
+                break
+            self._run(1)
+
+    def _waiting_for_setpoint(self) -> bool:
+        """Whether the last set-point answers a time ``max_setpoint_lag`` or more of simulated
+        time ago (never before the first set-point, nor with the parameter 0: a robot with no
+        controller yet, or one paced like hardware, runs on)."""
+        lag = self.params["max_setpoint_lag"]
+        return lag > 0 and self._setpoint_arrived is not None and self.sim.time - self._setpoint_arrived >= lag - 1e-12
 
     @guarded("simulation")
     def _fast_tick(self) -> None:

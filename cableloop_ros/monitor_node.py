@@ -135,7 +135,8 @@ class MonitorNode(CableloopNode):
     def _on_target(self, msg) -> None:
         if isinstance(msg, bytes):
             msg = wire.decode_point_stamped(msg)
-        self._set(TRACKING, self.tracking.update(target=point_array(msg, self.mech.dof, frame_ids=None)))
+        self._set(TRACKING, self.tracking.update(target=point_array(msg, self.mech.dof, frame_ids=None),
+                                                 target_t=time_ns(msg.header.stamp) * 1e-9))
 
     @guarded("input")
     def _on_joint_states(self, msg) -> None:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import copy
 import math
-from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from cableloop_sim import Mechanism
-from cableloop_sim.supervision import SlackRule, SlackTracker
+from cableloop_sim.supervision import SlackRule, SlackTracker, TimeAlignedError
 
 #: Severity of each level for "worst" and ``--fail-on`` (STALE counts as an ERROR once the
 #: status has been fresh: a driver that stops mid-run is a failure; STALE at start-up is not).
@@ -104,8 +103,7 @@ class RunStats:
         self.target, self.measured = Series(figure_points), Series(figure_points)
         self.tensions = Series(figure_points)
         self.statuses: dict[str, StatusHistory] = {}
-        self._targets: deque[tuple[float, np.ndarray]] = deque(maxlen=2)
-        self._waiting: deque[tuple[float, np.ndarray]] = deque(maxlen=10_000)  # measured, ahead of the target
+        self._aligned = TimeAlignedError()  # the monitor's pairing of target and measurement
         self._sq, self._n, self._max, self._final = 0.0, 0, 0.0, 0.0
         self.t_min, self.t_max = math.inf, -math.inf
 
@@ -115,26 +113,16 @@ class RunStats:
     def on_target(self, t: float, p: np.ndarray) -> None:
         self._time(t)
         self.target.add(t, p)
-        self._targets.append((t, np.asarray(p, float)))
-        while self._waiting and self._waiting[0][0] <= t:
-            self._error(*self._waiting.popleft())
+        self._errors(self._aligned.target(t, p))
 
     def on_measured(self, t: float, p: np.ndarray) -> None:
         self._time(t)
         self.measured.add(t, p)
-        if not self._targets:
-            return  # before the first target: nothing to track yet
-        if t > self._targets[-1][0]:
-            self._waiting.append((t, np.asarray(p, float)))  # judged once the target of its time is out
-        else:
-            self._error(t, np.asarray(p, float))
+        self._errors(self._aligned.measured(t, p))
 
-    def _error(self, t: float, p: np.ndarray) -> None:
-        """Tracking error against the target at t (linear between the two latest targets)."""
-        (t0, p0), (t1, p1) = (self._targets[0], self._targets[-1])
-        target = p1 if t1 <= t0 or t >= t1 else p0 + (p1 - p0) * (t - t0) / (t1 - t0)
-        e = float(np.linalg.norm(target - p))
-        self._sq, self._n, self._max, self._final = self._sq + e * e, self._n + 1, max(self._max, e), e
+    def _errors(self, judged: list[tuple[float, float, np.ndarray, np.ndarray]]) -> None:
+        for _, e, _, _ in judged:
+            self._sq, self._n, self._max, self._final = self._sq + e * e, self._n + 1, max(self._max, e), e
 
     def on_tensions(self, t: float, tensions: np.ndarray) -> None:
         self._time(t)
@@ -146,8 +134,7 @@ class RunStats:
 
     def flush(self) -> None:
         """Judge the measurements that came after the last target against it."""
-        while self._waiting:
-            self._error(*self._waiting.popleft())
+        self._errors(self._aligned.flush())
 
     def summary(self) -> "Summary":
         self.flush()

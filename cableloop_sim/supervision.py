@@ -348,16 +348,72 @@ class WorkspaceCheck:
         return Status("OK", f"end-effector {_fmt(p)} inside the static workspace", values)
 
 
+class TimeAlignedError:
+    """Tracking error of each measured position against the target *of its own time*: the one
+    pairing of target and measurement, used by the monitor's tracking status and the run summary.
+
+    Both streams carry simulation-time stamps. Between the two latest targets the target is
+    interpolated linearly; a measurement newer than the latest target waits (at most ``pending``
+    of them) until a target at or after its time arrives. Pairing the latest of each instead
+    makes a controller whose targets come late (a loaded host) show speed x lag as error: the
+    monitor said 5 mm where the summary, aligned, measured 0.8 mm."""
+
+    def __init__(self, pending: int = 10_000):
+        self._targets: deque[tuple[float, np.ndarray]] = deque(maxlen=2)
+        self._waiting: deque[tuple[float, np.ndarray]] = deque(maxlen=pending)
+
+    def target(self, t: float, p) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
+        """Add the target at time ``t``; returns the measurements it lets be judged, each as
+        (t, error, target, measured)."""
+        self._targets.append((float(t), np.asarray(p, dtype=float)))
+        judged = []
+        while self._waiting and self._waiting[0][0] <= t:
+            judged.append(self._judge(*self._waiting.popleft()))
+        return judged
+
+    def measured(self, t: float, p) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
+        """Add the measurement at time ``t``: judged at once if a target of its time is in,
+        else kept until one is (nothing before the first target)."""
+        p = np.asarray(p, dtype=float)
+        if not self._targets:
+            return []
+        if t > self._targets[-1][0]:
+            self._waiting.append((float(t), p))
+            return []
+        return [self._judge(float(t), p)]
+
+    def flush(self) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
+        """Judge the waiting measurements against the latest target (the end of a run)."""
+        judged = [self._judge(*m) for m in self._waiting]
+        self._waiting.clear()
+        return judged
+
+    def _judge(self, t: float, p: np.ndarray) -> tuple[float, float, np.ndarray, np.ndarray]:
+        (t0, p0), (t1, p1) = self._targets[0], self._targets[-1]
+        if t1 <= t0 or t >= t1:
+            target = p1
+        elif t <= t0:
+            target = p0
+        else:
+            target = p0 + (p1 - p0) * (t - t0) / (t1 - t0)
+        return t, float(np.linalg.norm(target - p)), target, p
+
+
 class TrackingCheck:
     """Distance between the target and the measured end-effector: WARN above ``warn``, ERROR above
-    ``error`` (metres), judged on the latest target and the latest measurement, each level with
-    hysteresis: it clears once the error has stayed below ``release`` x its limit for ``hold``
-    seconds (of the measurements' time), so an error hovering at a limit does not flap."""
+    ``error`` (metres), each level with hysteresis: it clears once the error has stayed below
+    ``release`` x its limit for ``hold`` seconds (of the measurements' time), so an error
+    hovering at a limit does not flap. Targets given with their time (``target_t``) are paired
+    with the measurements of the same time (:class:`TimeAlignedError`); a target without one
+    holds until the next."""
 
     def __init__(self, warn: float, error: float, hold: float = 0.1, release: float = 0.8):
-        self.target: np.ndarray | None = None
+        self.target: np.ndarray | None = None  # the last pair judged
         self.measured: np.ndarray | None = None
+        self.error_m: float | None = None
         self.hold, self.release = float(hold), float(release)
+        self._aligned = TimeAlignedError()
+        self._timeless: np.ndarray | None = None
         self.set_limits(warn, error)
 
     def set_limits(self, warn: float, error: float) -> None:
@@ -366,23 +422,35 @@ class TrackingCheck:
         self._error = LatchState(Latch(self.error, self.release * self.error, hold=self.hold, above=True))
         self._t = 0.0
 
-    def update(self, target=None, measured=None, t: float | None = None) -> Status:
-        if target is not None:
-            self.target = np.asarray(target, dtype=float)
-        if measured is not None:
-            self.measured = np.asarray(measured, dtype=float)
+    def update(self, target=None, measured=None, t: float | None = None, target_t: float | None = None) -> Status:
+        """A target (at ``target_t``, else timeless) and/or a measurement (at ``t``)."""
         if t is not None:
             self._t = float(t)
-        if self.target is not None and self.measured is not None:
-            err = float(np.linalg.norm(self.target - self.measured))
-            self._warn.step(self._t, err)
-            self._error.step(self._t, err)
+        judged: list[tuple[float, float, np.ndarray, np.ndarray]] = []
+        if target is not None:
+            if target_t is None:
+                self._timeless = np.asarray(target, dtype=float)
+            else:
+                self._timeless = None
+                judged += self._aligned.target(target_t, target)
+        if measured is not None:
+            if self._timeless is not None:
+                p = np.asarray(measured, dtype=float)
+                judged.append((self._t, float(np.linalg.norm(self._timeless - p)), self._timeless, p))
+            else:
+                judged += self._aligned.measured(self._t, measured)
+        elif target is not None and self._timeless is not None and self.measured is not None:
+            judged.append((self._t, float(np.linalg.norm(self._timeless - self.measured)), self._timeless, self.measured))
+        for tj, err, tgt, meas in judged:
+            self.target, self.measured, self.error_m = tgt, meas, err
+            self._warn.step(tj, err)
+            self._error.step(tj, err)
         return self.status()
 
     def status(self) -> Status:
-        if self.target is None or self.measured is None:
+        if self.error_m is None:
             return Status("STALE", "waiting for target and measured position")
-        err = float(np.linalg.norm(self.target - self.measured))
+        err = self.error_m
         values = {"error_m": round(err, 9), "target": self.target.round(6).tolist(),
                   "measured": self.measured.round(6).tolist()}
         if self._error.active:

@@ -165,3 +165,43 @@ def test_span_points_are_defined_for_a_pose_off_the_footprint(name):
     assert list(cables) == list(home_cables)
     if name != "planar_decoupled":  # its span ends are sliders that follow P
         np.testing.assert_allclose(ends, home_ends)
+
+
+def test_tracking_pairs_each_measurement_with_the_target_of_its_own_time():
+    """A robot exactly on a moving target, whose targets reach the monitor 50 ms late (a loaded
+    host): the error is 0, not speed x lag (the monitor paired the latest of each and said 5 mm
+    where the summary measured 0.8 mm). The monitor's check and the run summary agree sample by
+    sample, and a timeless target still holds until the next."""
+    from cableloop_ros.summary import RunStats  # the summary's pairing, independently fed
+
+    mech = load_mechanism("planar_symmetric")
+    check = TrackingCheck(0.005, 0.02, hold=0.1)
+    stats = RunStats(mech, SlackRule(0.5, 0.01, 1.0))
+    v, lag = np.array([0.1, 0.0]), 0.05  # m/s, s: speed x lag = 5 mm, at the WARN limit
+    path = lambda t: v * t + np.array([0.0, 0.02]) + 0.001 * np.sin(40 * t)  # noqa: E731
+    levels, lagged = [], 0.002  # measured 2 mm behind: a real error, which must survive alignment
+    for k in range(500):
+        t = k * 0.004
+        levels.append(check.update(measured=path(t) - [lagged, 0], t=t).level)
+        stats.on_measured(t, path(t) - [lagged, 0])
+        tt = t - lag
+        if tt >= 0:
+            levels.append(check.update(target=path(tt), target_t=tt).level)
+            stats.on_target(tt, path(tt))
+    for k in range(500 - round(lag / 0.004), 500):  # the late targets catch up at the end
+        stats.on_target(k * 0.004, path(k * 0.004))
+    assert set(levels) <= {"OK", "STALE"} and levels[-1] == "OK"
+    assert check.error_m == pytest.approx(lagged, abs=1e-4)
+    summary = stats.summary()
+    assert summary.tracking_max == pytest.approx(lagged, abs=1e-4)
+    # the same robot 8 mm off its target is a WARN however late the targets come
+    for k in range(500, 600):
+        t = k * 0.004
+        check.update(measured=path(t) - [0.008, 0], t=t)
+        check.update(target=path(t - lag), target_t=t - lag)
+    assert check.status().level == "WARN" and check.error_m == pytest.approx(0.008, abs=1e-4)
+    # a target without a time holds until the next: judged against each measurement at once
+    assert check.update(target=[0.0, 0.0]).level == "ERROR"  # the robot is 0.2 m from it
+    for k in range(600, 700):
+        check.update(measured=[0.001, 0.0], t=k * 0.004)
+    assert check.status().level == "OK" and check.error_m == pytest.approx(0.001)
