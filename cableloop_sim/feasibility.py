@@ -4,6 +4,9 @@ A pose (statics, ``mech.statics``) or a sample of a motion (dynamics, ch. 6: ``m
 is *feasible* when
 
 * every cable tension lies in [min_tension, max_tension]   (limits ``min_tension``, ``max_tension``),
+  anywhere along its loop: with pulley friction (:mod:`cableloop_sim.friction`) a cable's tension
+  changes over each pulley, and the lowest and highest along it (``Loads.loop_tensions``) count,
+  not only the span's at the end-effector,
 * every actuator force in [-max_actuator_force, +max_actuator_force]          (``actuator_force``),
 * every spring deformation delta within the spring's stroke                           (``stroke``),
 * every slider position q within its travel                                           (``travel``),
@@ -79,7 +82,8 @@ class Loads:
     ``tensions`` (N, n_cables), ``actuator_forces`` (N, n_act), ``spring_forces`` (N, n_springs) or
     None, ``actuator_positions`` q (N, n_act) and ``spring_deformations`` delta (N, n_springs) or
     None, ``distributed`` (N,) whether a redundant mechanism's distribution succeeded (None: not
-    redundant)."""
+    redundant), ``loop_tensions`` (N, n_cables, k) the tensions further along each cable (beyond
+    its frame pulley, with friction; None: the span's tension is the cable's everywhere)."""
 
     tensions: np.ndarray
     actuator_forces: np.ndarray
@@ -87,6 +91,14 @@ class Loads:
     actuator_positions: np.ndarray | None = None
     spring_deformations: np.ndarray | None = None
     distributed: np.ndarray | None = None
+    loop_tensions: np.ndarray | None = None
+
+    def tension_extremes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lowest, highest) tension anywhere along each cable, (N, n_cables) each."""
+        t = self.tensions
+        if self.loop_tensions is None:
+            return t, t
+        return np.minimum(t, self.loop_tensions.min(axis=2)), np.maximum(t, self.loop_tensions.max(axis=2))
 
 
 @dataclass(frozen=True)
@@ -241,7 +253,8 @@ class Verdict:
 def _subset(loads: Loads, mask: np.ndarray) -> Loads:
     pick = lambda x: None if x is None else x[mask]  # noqa: E731
     return Loads(pick(loads.tensions), pick(loads.actuator_forces), pick(loads.spring_forces),
-                 pick(loads.actuator_positions), pick(loads.spring_deformations), pick(loads.distributed))
+                 pick(loads.actuator_positions), pick(loads.spring_deformations), pick(loads.distributed),
+                 pick(loads.loop_tensions))
 
 
 def _worst(x: np.ndarray, lo, hi) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -289,7 +302,11 @@ def feasible(loads: Loads, bounds: Bounds) -> np.ndarray:
     the same comparisons with the same widened bounds as :func:`judge`, so the two always agree."""
     b = bounds
     t = loads.tensions
-    bad = _broken(t, _widen(b.min_tension, -1.0), _widen(b.max_tension, 1.0))
+    if loads.loop_tensions is None:
+        bad = _broken(t, _widen(b.min_tension, -1.0), _widen(b.max_tension, 1.0))
+    else:
+        lowest, highest = loads.tension_extremes()
+        bad = _broken(lowest, _widen(b.min_tension, -1.0), None) | _broken(highest, None, _widen(b.max_tension, 1.0))
     f = loads.actuator_forces
     if f is not None and f.shape[1]:
         fa = _widen(b.max_actuator_force, 1.0)
@@ -322,8 +339,9 @@ def _details(loads: Loads, bounds: Bounds) -> _Detail:
         names[kind] = item_names
 
     t = loads.tensions
-    add("min_tension", t, bounds.min_tension, None, bounds.cable_names)
-    add("max_tension", t, None, bounds.max_tension, bounds.cable_names)
+    lowest, highest = loads.tension_extremes()
+    add("min_tension", lowest, bounds.min_tension, None, bounds.cable_names)
+    add("max_tension", highest, None, bounds.max_tension, bounds.cable_names)
     fa = bounds.max_actuator_force
     f = loads.actuator_forces
     if f is not None and f.shape[1]:

@@ -55,6 +55,8 @@ class Spans:
     free_length: np.ndarray | None = None
     #: T_j, where each span leaves its pulley (N, n, d); the pulley point itself for point pulleys
     tangent: np.ndarray | None = None
+    #: theta_j, the arc each span's cable wraps on its round pulley up to the exit (N, n), rad
+    wrap: np.ndarray | None = None
 
     @classmethod
     def from_points(cls, anchors: np.ndarray, p: np.ndarray) -> "Spans":
@@ -101,7 +103,7 @@ class Spans:
         n_t, n_e = radial(unit), radial(np.broadcast_to(exits, unit.shape))
         ang = np.arctan2(n_t[..., 0] * n_e[..., 1] - n_t[..., 1] * n_e[..., 0], np.einsum("nkd,nkd->nk", n_t, n_e))
         theta = np.mod(sigma * ang, 2 * np.pi)
-        return cls(unit, free + r * theta, free, tangent)
+        return cls(unit, free + r * theta, free, tangent, theta)
 
     def rate(self, v: np.ndarray) -> np.ndarray:
         """ds_j/dt for end-effector velocity v (N, d): -(I - s s^T) v / |P - T_j|."""

@@ -22,6 +22,7 @@ from ._arrays import as_batch, broadcast_rows, finite_scalar, require_finite, un
 from .config import COMMON_SCHEMA, MechanismConfig, Schema, merge_schema
 from .errors import ConfigError, InputError, NotApplicableError, SolverError
 from .feasibility import Bounds, Loads, Verdict, all_of, feasible, judge
+from .friction import slip_of, slip_patterns
 from .geometry import Footprint
 from .zonotope import Zonotopes
 
@@ -64,15 +65,34 @@ class Forces(_Result):
     slack: np.ndarray  # per cable: tension below f_min
     _mechanism: str
     verdict: Verdict | None = None  # the rule's answer, batched (length 1 for one pose)
+    #: with pulley friction: the tension of each cable beyond its frame pulley, (..., n_cables, k)
+    loop_tensions: np.ndarray | None = None
 
     @property
     def spring_forces(self) -> np.ndarray:
         return self._springs(self._spring_forces, "spring forces")
 
+    @property
+    def lowest_tensions(self) -> np.ndarray:
+        """The lowest tension anywhere along each cable (the span's without friction)."""
+        if self.loop_tensions is None:
+            return self.tensions
+        return np.minimum(self.tensions, self.loop_tensions.min(axis=-1))
+
+
     def reason(self, i: int = 0) -> str:
         """The limits broken at pose i in words ('' if feasible), e.g. ``cable a1 would need
         446 N (max 100 N)``."""
         return "" if self.verdict is None else self.verdict.reason(i)
+
+
+@dataclass(frozen=True)
+class TensionBounds:
+    """The lowest and highest tension anywhere along each cable over both directions of a motion
+    (or, for a pose at rest, over every way its pulleys may have last slipped), (..., n_cables)."""
+
+    low: np.ndarray
+    high: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -205,7 +225,8 @@ class Mechanism:
         q = delta = None
         if self.limits.travel is not None or self.limits.stroke is not None:
             q, delta = out[4] if len(out) > 4 and out[4] is not None else self._ik(P)[:2]
-        return Loads(out[0], out[1], out[2], q, delta, out[3] if len(out) > 3 else None)
+        return Loads(out[0], out[1], out[2], q, delta, out[3] if len(out) > 3 else None,
+                     out[5] if len(out) > 5 else None)
 
     def _verdict(self, P: np.ndarray, out: tuple, f_min: float) -> Verdict:
         """The feasibility rule (:func:`cableloop_sim.feasibility.judge`) on a hook's output."""
@@ -215,17 +236,94 @@ class Mechanism:
         """Only ``_verdict(...).feasible`` (:func:`cableloop_sim.feasibility.feasible`), faster."""
         return feasible(self._loads(P, out), self.limits.with_floor(f_min))
 
-    def _package(self, P: np.ndarray, out: tuple, single: bool, f_min: float) -> Forces:
+    def _package(self, P: np.ndarray, out: tuple, single: bool, f_min: float,
+                 verdict: Verdict | None = None) -> Forces:
         """Results of ``_statics``/``_dynamics``: (tensions, actuator forces, spring forces or None
-        [, distribution found]), judged by the feasibility rule."""
+        [, distribution found[, positions[, loop tensions]]]), judged by the feasibility rule
+        (``verdict``: already judged, e.g. over the slip patterns of friction)."""
         tensions, actuator_forces, spring_forces = out[:3]
         require_finite(tensions, f"{self.name} cable tensions")
-        verdict = self._verdict(P, out, f_min)
-        slack = tensions < f_min - 1e-9 * (1.0 + np.abs(tensions))
+        if verdict is None:
+            verdict = self._verdict(P, out, f_min)
+        loop = out[5] if len(out) > 5 else None
+        lowest = tensions if loop is None else np.minimum(tensions, loop.min(axis=-1))
+        slack = lowest < f_min - 1e-9 * (1.0 + np.abs(lowest))
         if spring_forces is not None:
             spring_forces = unbatch(spring_forces, single)
         return Forces(unbatch(tensions, single), unbatch(actuator_forces, single), spring_forces,
-                      unbatch(verdict.feasible, single), unbatch(slack, single), self.name, verdict)
+                      unbatch(verdict.feasible, single), unbatch(slack, single), self.name, verdict,
+                      None if loop is None else unbatch(loop, single))
+
+    # ----------------------------------------------------------------- friction (issue 13)
+    @property
+    def frictional(self) -> bool:
+        """Whether any frame pulley has friction (config ``pulleys.friction_*``)."""
+        layout = getattr(self, "layout", None)
+        return layout is not None and not layout.frictionless
+
+    def _span_rates(self, P: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """L_dot_j = -s_j . v of every span (the length's gradient is -s_j, round pulleys too)."""
+        return -np.einsum("nkd,nd->nk", self.layout.spans(P).unit, V)
+
+    def _slip(self, P: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """Which way each frame pulley slips under end-effector velocity V (+1: the span
+        lengthens, the cable leaves towards P; 0: at rest)."""
+        return slip_of(self._span_rates(P, V), np.linalg.norm(V, axis=1)[:, None])
+
+    def _slips(self, P: np.ndarray, V: np.ndarray | None = None) -> list[np.ndarray | None]:
+        """The slip states to judge at poses P moving at V (None: at rest): [None] without
+        friction (today's code path); the slip of the motion where a pose moves, and every corner
+        of the stuck pulleys' ratio box where it rests (static friction holds any ratio between
+        the two directions', :func:`cableloop_sim.friction.slip_patterns`)."""
+        if not self.frictional:
+            return [None]
+        N, m = P.shape[0], len(self.layout.names)
+        s = np.zeros((N, m)) if V is None else self._slip(P, V)
+        rest = ~np.any(s != 0, axis=1)
+        if not np.any(rest):
+            return [s]
+        return [np.where(rest[:, None], pattern[None], s) for pattern in slip_patterns(m)]
+
+    @staticmethod
+    def _with_slip(slip: np.ndarray | None) -> dict[str, Any]:
+        return {} if slip is None else {"slip": slip}
+
+    def _static_checks(self, P: np.ndarray, F: np.ndarray, floor: float) -> list[tuple]:
+        """The statics hook's outputs the rule judges a pose at rest by (one without friction)."""
+        return [self._statics(P, F, floor, **self._with_slip(s)) for s in self._slips(P)]
+
+    def _motion_checks(self, P: np.ndarray, V: np.ndarray, A: np.ndarray, F: np.ndarray,
+                       floor: float | None) -> list[tuple]:
+        """The dynamics hook's outputs the rule judges motion samples by (one without friction,
+        or when every sample moves)."""
+        return [self._dynamics(P, V, A, F, floor, **self._with_slip(s)) for s in self._slips(P, V)]
+
+    def _motion_verdict(self, P: np.ndarray, V: np.ndarray, A: np.ndarray, F: np.ndarray, floor: float) -> Verdict:
+        """The feasibility rule on motion samples (the planner's), friction included."""
+        return all_of([self._verdict(P, out, floor) for out in self._motion_checks(P, V, A, F, floor)])
+
+    def _motion_feasible(self, P: np.ndarray, V: np.ndarray, A: np.ndarray, F: np.ndarray, floor: float) -> np.ndarray:
+        """Only ``_motion_verdict(...).feasible``, faster."""
+        return np.logical_and.reduce([self._feasible(P, out, floor) for out in self._motion_checks(P, V, A, F, floor)])
+
+    def tension_bounds(self, p: Any, f_ext: Any = None, motion: Any = None) -> TensionBounds:
+        """The lowest and highest tension anywhere along each cable at pose p when it moves one
+        way along ``motion`` (a velocity direction) and then the other: the quasi-static
+        hysteresis band of pulley friction. ``motion`` None: at rest after any motion (every
+        corner of the stuck pulleys' ratio box). Without friction both are the statics' tensions."""
+        P, single = self._poses(p)
+        F = self._forces(f_ext, P.shape[0])
+        floor = self._floor(None)
+        if motion is None or not self.frictional:
+            outs = self._static_checks(P, F, floor)
+        else:
+            V = broadcast_rows(motion, P.shape[0], self.dof, "motion")
+            s = self._slip(P, V)
+            outs = [self._statics(P, F, floor, slip=s), self._statics(P, F, floor, slip=-s)]
+        loads = [self._loads(P, out).tension_extremes() for out in outs]
+        low = np.min([lo for lo, _ in loads], axis=0)
+        high = np.max([hi for _, hi in loads], axis=0)
+        return TensionBounds(unbatch(low, single), unbatch(high, single))
 
     # ----------------------------------------------------------------- limits
     def _make_limits(self) -> Bounds:
@@ -353,7 +451,7 @@ class Mechanism:
         P, single = self._poses(p)
         return unbatch(self._spring_jacobian(P), single)
 
-    def statics(self, p: Any, f_ext: Any = None, f_min: float | None = None) -> Forces:
+    def statics(self, p: Any, f_ext: Any = None, f_min: float | None = None, motion: Any = None) -> Forces:
         """Cable tensions, actuator and spring forces holding pose p against f_ext.
 
         ``feasible`` is the feasibility rule (:mod:`cableloop_sim.feasibility`): every tension in
@@ -362,10 +460,25 @@ class Mechanism:
         :meth:`Forces.reason` puts it in words. ``f_min`` defaults to the config's
         ``min_tension`` (for the redundant mechanisms it is also the floor of the tension
         distribution); ``slack`` marks the cables below it (by position in ``cable_names``).
+
+        With pulley friction (:mod:`cableloop_sim.friction`) the statics depend on which way the
+        cables last slipped: ``motion`` (a velocity direction, (dof,) or per pose) gives the
+        quasi-static tensions while moving that way, the actuator forces including the friction
+        they overcome, and ``loop_tensions`` those beyond each frame pulley. Without ``motion``
+        the pose is at rest: the reported tensions are those of stuck pulleys at ratio 1 and the
+        rule judges every way they may have last slipped (:meth:`tension_bounds`).
         """
         P, single = self._poses(p)
         floor = self._floor(f_min)
-        return self._package(P, self._statics(P, self._forces(f_ext, P.shape[0]), floor), single, floor)
+        F = self._forces(f_ext, P.shape[0])
+        if not self.frictional:
+            return self._package(P, self._statics(P, F, floor), single, floor)
+        if motion is not None:
+            V = broadcast_rows(motion, P.shape[0], self.dof, "motion")
+            return self._package(P, self._statics(P, F, floor, slip=self._slip(P, V)), single, floor)
+        verdict = all_of([self._verdict(P, out, floor) for out in self._static_checks(P, F, floor)])
+        return self._package(P, self._statics(P, F, floor, slip=np.zeros((P.shape[0], len(self.layout.names)))),
+                             single, floor, verdict)
 
     def dynamics(self, p: Any, v: Any, a: Any, f_ext: Any = None, f_min: float | None = None) -> Forces:
         """Tensions and actuator forces along a trajectory (p, p_dot, p_ddot) (Eqs. 6.13-6.14),
@@ -374,7 +487,10 @@ class Mechanism:
         V = broadcast_rows(v, P.shape[0], self.dof, "v")
         A = broadcast_rows(a, P.shape[0], self.dof, "a")
         floor = self._floor(f_min)
-        return self._package(P, self._dynamics(P, V, A, self._forces(f_ext, P.shape[0]), floor), single, floor)
+        F = self._forces(f_ext, P.shape[0])
+        out = self._dynamics(P, V, A, F, floor)  # with friction: each sample's slip from V (0 at rest)
+        verdict = self._motion_verdict(P, V, A, F, floor) if self.frictional else None
+        return self._package(P, out, single, floor, verdict)
 
     def held_response(self, p: Any) -> np.ndarray:
         """Change of the cable tensions per newton of unexpected external force, actuators held,
@@ -441,7 +557,8 @@ class Mechanism:
 
     def _box_verdict(self, P: np.ndarray, corners: np.ndarray, floor: float) -> Verdict:
         n = P.shape[0]
-        return all_of([self._verdict(P, self._statics(P, self._forces(c, n), floor), floor) for c in corners])
+        return all_of([self._verdict(P, out, floor) for c in corners
+                       for out in self._static_checks(P, self._forces(c, n), floor)])
 
     def box_corners(self, f_ext_box: Any) -> np.ndarray:
         """The corners of an external-force box (scalar, (dof,) half-widths or (2, dof) corners), unique."""
@@ -468,7 +585,8 @@ class Mechanism:
         n = P.shape[0]
         ok = np.ones(n, dtype=bool)
         for c in corners:
-            ok &= self._feasible(P, self._statics(P, self._forces(c, n), f_min), f_min)
+            for out in self._static_checks(P, self._forces(c, n), f_min):
+                ok &= self._feasible(P, out, f_min)
         return ok
 
     def natural_frequencies(self, p: Any, include_inertia: bool = True) -> Modes:

@@ -16,7 +16,12 @@ ch. 3-5, A_ij of ch. 2) and names them; :func:`frame_pulleys` then applies the c
   loops whose cables leave towards the moving sliders) a non-zero radius is refused rather
   than silently ignored.
 
-Defaults reproduce the drawn layout exactly (offset 0, radius 0).
+* ``friction_kind`` / ``friction_kinds`` and ``friction_coefficient`` / ``friction_coefficients``:
+  each pulley's friction law (:mod:`cableloop_sim.friction`: capstan or bearing), modelled where
+  the family's statics take the transmission-side tensions (``friction=True``); a capstan needs
+  the wrap angle, so the drawing's exit directions. Elsewhere a non-zero coefficient is refused.
+
+Defaults reproduce the drawn layout exactly (offset 0, radius 0, no friction).
 """
 from __future__ import annotations
 
@@ -27,6 +32,7 @@ import numpy as np
 
 from .config import Field, MechanismConfig
 from .errors import ConfigError
+from .friction import FRICTION_KINDS, FRICTION_SCHEMA, FrictionLaw
 from .geometry import Spans
 
 PULLEY_KINDS = ("fixed", "swivel")
@@ -40,6 +46,7 @@ PULLEY_SCHEMA = {"pulleys": {
     "pulley_kind": Field(str, "fixed (axis normal to the plane) or swivel (turns about an axis through its anchor)",
                          lambda v: v in PULLEY_KINDS, "fixed or swivel", required=False, default="fixed"),
     "pulley_kinds": Field(dict, "per-pulley kind overrides ({A1: swivel})", required=False, default={}, items=str),
+    **FRICTION_SCHEMA,
 }}
 
 
@@ -57,6 +64,8 @@ class PulleyLayout:
     kinds: tuple[str, ...]
     exits: np.ndarray | None = None
     senses: np.ndarray | None = None
+    #: each pulley's friction law (empty: frictionless, the thesis's robots)
+    friction: tuple[FrictionLaw, ...] = ()
 
     def index(self, name: str) -> int:
         return self.names.index(name)
@@ -72,6 +81,26 @@ class PulleyLayout:
             return Spans.from_points(self.centres, P)
         return Spans.around_planar_pulleys(self.centres, self.radii, self.exits, self.senses, P)
 
+    @property
+    def frictionless(self) -> bool:
+        return all(law.frictionless for law in self.friction)
+
+    def wraps(self, spans: Spans) -> np.ndarray:
+        """The angle theta_j (rad) the cable turns through over pulley j, (N, m): the wrapped arc
+        of a round pulley; for a point pulley the angle between the span's direction s_j (P to
+        the pulley) and the exit direction; 0 where the drawing gives no exit (bearing laws only)."""
+        if spans.wrap is not None:
+            return spans.wrap
+        if self.exits is None:
+            return np.zeros(spans.length.shape)
+        cos = np.einsum("nkd,kd->nk", spans.unit, self.exits)
+        return np.arccos(np.clip(cos, -1.0, 1.0))
+
+    def friction_ratios(self, spans: Spans) -> np.ndarray:
+        """T_high / T_low of every pulley while it slips at the spans' pose, (N, m)."""
+        theta = self.wraps(spans)
+        return np.stack([law.ratio(theta[:, j]) for j, law in enumerate(self.friction)], axis=1)
+
     def span_ends(self, p: np.ndarray) -> np.ndarray:
         """Where each span leaves its pulley at one pose p (dof,): the tangent points."""
         if not self.round:
@@ -80,11 +109,13 @@ class PulleyLayout:
 
 
 def frame_pulleys(config: MechanismConfig, names: Sequence[str], drawn: Any, exits: Any = None,
-                  home: Any = None) -> PulleyLayout:
+                  home: Any = None, friction: bool = False) -> PulleyLayout:
     """The frame pulleys ``names`` drawn at ``drawn`` (n, dof), with the config's ``pulleys``
     section applied; errors name the key, the pulley and the file. ``exits`` (n, dof): the
     drawing's fixed direction in which each cable leaves its pulley, without which (or out of
-    the plane) a radius cannot be modelled; the wrap senses follow from the spans at ``home``."""
+    the plane) a radius cannot be modelled; the wrap senses follow from the spans at ``home``.
+    ``friction``: whether the family's statics model the pulleys' friction (else a non-zero
+    coefficient is refused)."""
     drawn = np.asarray(drawn, dtype=float)
     names = tuple(names)
     src = config.source
@@ -107,8 +138,12 @@ def frame_pulleys(config: MechanismConfig, names: Sequence[str], drawn: Any, exi
             raise ConfigError(f"{src}: 'pulleys.pulley_kinds.{name}' must be fixed or swivel, got {value!r}")
         kinds[names.index(name)] = value
     centres = drawn + offsets
+    laws = _friction_laws(config, names, friction, exits is not None)
+    if exits is not None:
+        exits = np.asarray(exits, dtype=float)
+        exits = exits / np.linalg.norm(exits, axis=1, keepdims=True)
     if not np.any(radii != 0):
-        return PulleyLayout(names, centres, offsets, radii, tuple(kinds))
+        return PulleyLayout(names, centres, offsets, radii, tuple(kinds), exits, None, laws)
     k = int(np.argmax(radii != 0))
     why = None
     if dof != 2:
@@ -120,12 +155,10 @@ def frame_pulleys(config: MechanismConfig, names: Sequence[str], drawn: Any, exi
     if why is not None:
         raise ConfigError(f"{src}: pulley {names[k]} has radius {radii[k]:g} m, but pulleys with a radius are not "
                           f"modelled for it yet: {why}; use 0 (point pulleys)")
-    exits = np.asarray(exits, dtype=float)
-    exits = exits / np.linalg.norm(exits, axis=1, keepdims=True)
     toward = centres - np.asarray(home, dtype=float)[None]
     senses = np.sign(toward[:, 0] * exits[:, 1] - toward[:, 1] * exits[:, 0])  # the turn from P_o's span to the exit
     senses[senses == 0] = 1.0
-    layout = PulleyLayout(names, centres, offsets, radii, tuple(kinds), exits, senses)
+    layout = PulleyLayout(names, centres, offsets, radii, tuple(kinds), exits, senses, laws)
     dist = np.linalg.norm(centres - np.asarray(home, dtype=float)[None], axis=1)
     if np.any(radii >= dist):
         j = int(np.argmax(radii >= dist))
@@ -140,3 +173,39 @@ def _per_pulley(config: MechanismConfig, key: str, names: tuple[str, ...]) -> di
         raise ConfigError(f"{config.source}: 'pulleys.{key}' names pulley {unknown[0]!r}, which {config.name} "
                           f"does not have (its frame pulleys are {', '.join(names)})")
     return dict(values)
+
+
+def _friction_laws(config: MechanismConfig, names: tuple[str, ...], modelled: bool,
+                   has_wrap: bool) -> tuple[FrictionLaw, ...]:
+    """Each pulley's :class:`~cableloop_sim.friction.FrictionLaw` from the config; () when every
+    coefficient is 0 (the frictionless code path, exactly today's numbers)."""
+    src = config.source
+    kind = str(config.get("friction_kind", "capstan"))
+    kinds = [kind] * len(names)
+    for name, value in _per_pulley(config, "friction_kinds", names).items():
+        if value not in FRICTION_KINDS:
+            raise ConfigError(f"{src}: 'pulleys.friction_kinds.{name}' must be capstan or bearing, got {value!r}")
+        kinds[names.index(name)] = value
+    coeffs = [float(config.get("friction_coefficient", 0.0))] * len(names)
+    for name, value in _per_pulley(config, "friction_coefficients", names).items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+            raise ConfigError(f"{src}: 'pulleys.friction_coefficients.{name}' must be a coefficient >= 0, got {value!r}")
+        coeffs[names.index(name)] = float(value)
+    laws = tuple(FrictionLaw(k, c) for k, c in zip(kinds, coeffs))
+    for name, law in zip(names, laws):
+        if law.kind == "bearing" and law.coefficient >= 1:
+            raise ConfigError(f"{src}: pulley {name}'s bearing loss {law.coefficient:g} must be below 1 (a fraction "
+                              f"of the tension lost per pulley)")
+    if all(law.frictionless for law in laws):
+        return ()
+    k = next(j for j, law in enumerate(laws) if not law.frictionless)
+    if not modelled:
+        raise ConfigError(f"{src}: pulley {names[k]} has friction coefficient {laws[k].coefficient:g}, but pulley "
+                          f"friction is not modelled for {config.name}'s family ({config.family}) yet; use 0")
+    if not has_wrap:
+        wrapped = [names[j] for j, law in enumerate(laws) if law.needs_wrap]
+        if wrapped:
+            raise ConfigError(f"{src}: pulley {wrapped[0]} has a capstan friction law, but {config.name}'s drawing "
+                              f"gives no direction in which its cables leave their pulleys (no wrap angle); use "
+                              f"friction_kind: bearing (a loss fraction per pulley)")
+    return laws

@@ -170,7 +170,10 @@ class ReferenceGenerator:
         if not (np.all(np.isfinite(tensions)) and np.all(np.isfinite(q))):
             from .errors import SolverError
             raise SolverError(f"the model is not finite at the reference {_fmt(self.p)}")
-        feasible = bool(m._feasible(P, out, self.limits.f_min)[0])  # the feasibility rule
+        if m.frictional:  # at rest, every way the pulleys may have last slipped
+            feasible = bool(m._motion_feasible(P, V, A, m._forces(self.payload, 1), self.limits.f_min)[0])
+        else:
+            feasible = bool(m._feasible(P, out, self.limits.f_min)[0])  # the feasibility rule
         if self._compensation is not None:  # the cables' stretch at their planned tensions
             q, comp_delta = self._compensation.routed(P, lengths, out[0])
             delta = delta if comp_delta is None else comp_delta

@@ -143,15 +143,13 @@ def _path_verdict(mech: Mechanism, P: np.ndarray, V: np.ndarray, A: np.ndarray, 
     """The feasibility rule on the dynamics (ch. 6) of every sample (inside the footprint) of the
     motion with the payload (the goal itself is checked statically by the caller). Calls the
     family's batch hook directly: the samples are already validated, and this runs on every goal."""
-    out = mech._dynamics(P, V, A, mech._forces(f_ext, P.shape[0]), limits.f_min)
-    return mech._verdict(P, out, limits.f_min)
+    return mech._motion_verdict(P, V, A, mech._forces(f_ext, P.shape[0]), limits.f_min)  # friction included
 
 
 def _path_ok(mech: Mechanism, P: np.ndarray, V: np.ndarray, A: np.ndarray, f_ext: np.ndarray | None,
              limits: Limits) -> np.ndarray:
     """Per sample: feasible along the motion (as :func:`_path_verdict`, without its details)."""
-    out = mech._dynamics(P, V, A, mech._forces(f_ext, P.shape[0]), limits.f_min)
-    return mech._feasible(P, out, limits.f_min)
+    return mech._motion_feasible(P, V, A, mech._forces(f_ext, P.shape[0]), limits.f_min)
 
 
 def plan_move(mech: Mechanism, p0, v0, a0, goal, limits: Limits, t0: float = 0.0,

@@ -17,7 +17,8 @@ def _place(mech, a: np.ndarray, b: np.ndarray, exits: np.ndarray | None = None) 
     """Frame pulleys A_i, B_i (drawn) -> ``layout``, ``anchors`` (a1 b1 a2 b2 ...), ``pulleys_a``/``_b``."""
     n = a.shape[0]
     names = [f"{side}{i + 1}" for i in range(n) for side in "AB"]
-    mech.layout = frame_pulleys(mech.config, names, interleave(a, b), exits, np.zeros(a.shape[1]))
+    mech.layout = frame_pulleys(mech.config, names, interleave(a, b), exits, np.zeros(a.shape[1]),
+                                friction=getattr(mech, "friction_modelled", False))
     mech.anchors = mech.layout.centres
     mech.pulleys_a, mech.pulleys_b = mech.anchors[0::2].copy(), mech.anchors[1::2].copy()
     mech.footprint = Footprint(mech.anchors, radii=mech.layout.radii)

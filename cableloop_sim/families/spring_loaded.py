@@ -26,6 +26,7 @@ import numpy as np
 
 from .. import linalg
 from ..config import Field, motion_range, nonnegative
+from ..friction import transmission_ratios
 from ..geometry import Spans
 from ..mechanism import Mechanism
 from .layouts import OctahedronLayout, RectangleLayout, cable_names, loop_names, split
@@ -61,6 +62,8 @@ class SpringLoadedLoops(Mechanism):
     """Spring-loaded cable loops on a pulley layout; subclasses fix the layout and the routing."""
 
     routing: ClassVar[tuple[float, float, float, float]]  # (alpha_a, beta_a, alpha_b, beta_b)
+    #: the frame pulleys' friction enters the routing's force side (:meth:`_transmission`)
+    friction_modelled: ClassVar[bool] = True
 
     def _setup(self) -> None:
         self._layout()
@@ -116,18 +119,29 @@ class SpringLoadedLoops(Mechanism):
         return self.preload + self.stiffness * delta
 
     # -- statics and dynamics --------------------------------------------------------
-    def _cable_forces(self, Sa: np.ndarray, Sb: np.ndarray, f_s: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _cable_forces(self, Sa: np.ndarray, Sb: np.ndarray, f_s: np.ndarray, F: np.ndarray,
+                      rho: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(f_a, f_b) from S_a f_a + S_b f_b = -F and beta_a f_a + beta_b f_b = f_s.
 
         Symmetric: M f_b = f_q with M = S_b - S_a, f_q = f_e - S_a f_s/2 (3.34-3.38, 4.8/4.9), then
         f_a = f_s/2 - f_b (3.37). Non-symmetric: f_b = f_s/2 (3.10), S_a f_a = f_e - S_b f_b (3.11).
+
+        With pulley friction the carriage sees the tensions beyond the frame pulleys, rho f
+        (``rho`` (N, 2n) in cable order, :meth:`_transmission`): beta_a rho_a f_a + beta_b rho_b
+        f_b = f_s, the same solution with per-pose coefficients beta rho.
         """
         _, ba, _, bb = self.routing
         Sa_m, Sb_m = Sa.transpose(0, 2, 1), Sb.transpose(0, 2, 1)  # columns s_ai, s_bi
         fe = -F
-        if ba != 0:
-            M = Sb_m - (bb / ba) * Sa_m
-            fq = fe - np.einsum("ndi,ni->nd", Sa_m, f_s) / ba
+        if rho is not None:
+            ba, bb = ba * rho[:, 0::2], bb * rho[:, 1::2]  # (N, n): the routing's force side
+        if np.any(ba != 0):
+            if rho is None:  # the thesis's form, as it always was
+                M = Sb_m - (bb / ba) * Sa_m
+                fq = fe - np.einsum("ndi,ni->nd", Sa_m, f_s) / ba
+            else:
+                M = Sb_m - (bb / ba)[:, None, :] * Sa_m
+                fq = fe - np.einsum("ndi,ni->nd", Sa_m, f_s / ba)
             fb, D = linalg.solve(M, fq)
             fa = (f_s - bb * fb) / ba
         else:
@@ -138,9 +152,26 @@ class SpringLoadedLoops(Mechanism):
             fa[bad] = np.nan  # rejected by the caller with a message
         return fa, fb
 
-    def _actuator_force(self, fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
+    def _transmission(self, sp: Spans, slip: np.ndarray | None) -> np.ndarray | None:
+        """rho_j = t_trans / t_span of every piece over its frame pulley for ``slip`` (N, 2n)
+        (:mod:`cableloop_sim.friction`); None without friction (today's numbers exactly)."""
+        if slip is None or self.layout.frictionless:
+            return None
+        return transmission_ratios(self.layout.friction_ratios(sp), slip)
+
+    def _actuator_force(self, fa: np.ndarray, fb: np.ndarray, rho: np.ndarray | None = None) -> np.ndarray:
+        """f_m = -(alpha_a f_a + alpha_b f_b) (3.42), at the slider's side of the frame pulleys."""
         aa, _, ab, _ = self.routing
+        if rho is not None:
+            fa, fb = fa * rho[:, 0::2], fb * rho[:, 1::2]
         return -(aa * fa + ab * fb)
+
+    def _outputs(self, fa, fb, f_m, f_s, lm, delta, rho) -> tuple:
+        """The hooks' output tuple; with friction the tensions beyond the frame pulleys last."""
+        t = join(fa, fb)
+        if rho is None:
+            return t, f_m, f_s, None, (lm, delta)
+        return t, f_m, f_s, None, (lm, delta), (rho * t)[..., None]
 
     def _default_travel(self) -> np.ndarray:
         """l_m and delta are (n_b - n_a)/2, (n_a + n_b)/4 (symmetric), -n_a, (n_a + n_b)/2
@@ -164,29 +195,35 @@ class SpringLoadedLoops(Mechanism):
             x = self._ik(self.footprint.vertices)[which]
         return self._sampled_range(x)
 
-    def _statics(self, P, F, floor=None):
-        _, Sa, Sb, La, Lb = self._spans(P)
+    def _statics(self, P, F, floor=None, slip=None):
+        """``slip`` (N, 2n): which way each piece last slipped over its frame pulley (friction)."""
+        sp, Sa, Sb, La, Lb = self._spans(P)
         lm, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
         f_s = self.spring_force(delta)
-        fa, fb = self._cable_forces(Sa, Sb, f_s, F)
-        return join(fa, fb), self._actuator_force(fa, fb), f_s, None, (lm, delta)
+        rho = self._transmission(sp, slip)
+        fa, fb = self._cable_forces(Sa, Sb, f_s, F, rho)
+        return self._outputs(fa, fb, self._actuator_force(fa, fb, rho), f_s, lm, delta, rho)
 
     def _accelerations(self, sp: Spans, V: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(l_m_ddot, delta_ddot): n_ddot = (|v|^2 - (s.v)^2)/L - s.a for every span (6.9/6.10)."""
         ndd = sp.length_acceleration(V, A)
         return self._from_spans(ndd[:, 0::2], ndd[:, 1::2])
 
-    def _dynamics(self, P, V, A, F, floor=None):
+    def _dynamics(self, P, V, A, F, floor=None, slip=None):
         """M_p p_ddot = S_a f_a + S_b f_b + f_ext (6.12) solved as in (6.13); the slider adds
-        M_m l_m_ddot (6.11/6.14) and a carriage of mass m_c adds m_c delta_ddot to its spring."""
+        M_m l_m_ddot (6.11/6.14) and a carriage of mass m_c adds m_c delta_ddot to its spring.
+        With friction the pulleys slip as V moves the spans (``slip`` overrides it)."""
         sp, Sa, Sb, La, Lb = self._spans(P)
         lm, delta = self._from_spans(La - self._L0a, Lb - self._L0b)
         lmdd, deltadd = self._accelerations(sp, V, A)
         f_s = self.spring_force(delta)
         f_loop = f_s + self.carriage_mass * deltadd  # what the pieces must carry round the carriage
-        fa, fb = self._cable_forces(Sa, Sb, f_loop, F - self.end_effector_mass * A)
-        f_m = self._actuator_force(fa, fb) + self.actuator_mass * lmdd
-        return join(fa, fb), f_m, f_s, None, (lm, delta)
+        if slip is None and not self.layout.frictionless:
+            slip = self._slip(P, V)
+        rho = self._transmission(sp, slip)
+        fa, fb = self._cable_forces(Sa, Sb, f_loop, F - self.end_effector_mass * A, rho)
+        f_m = self._actuator_force(fa, fb, rho) + self.actuator_mass * lmdd
+        return self._outputs(fa, fb, f_m, f_s, lm, delta, rho)
 
     # -- force capabilities ----------------------------------------------------------
     def _force_box(self, P, f_min, f_max):
