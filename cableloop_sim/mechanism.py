@@ -93,6 +93,8 @@ class TensionBounds:
 
     low: np.ndarray
     high: np.ndarray
+    #: the largest |actuator force| over the same directions, (..., n_act)
+    actuator_force: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -323,7 +325,8 @@ class Mechanism:
         loads = [self._loads(P, out).tension_extremes() for out in outs]
         low = np.min([lo for lo, _ in loads], axis=0)
         high = np.max([hi for _, hi in loads], axis=0)
-        return TensionBounds(unbatch(low, single), unbatch(high, single))
+        f_m = np.max([np.abs(out[1]) for out in outs], axis=0)
+        return TensionBounds(unbatch(low, single), unbatch(high, single), unbatch(f_m, single))
 
     # ----------------------------------------------------------------- limits
     def _make_limits(self) -> Bounds:

@@ -240,3 +240,46 @@ def test_bad_friction_config_is_one_clear_error(overrides, message):
 def test_friction_where_it_is_not_modelled_is_refused():
     with pytest.raises(ConfigError, match="not modelled"):
         load_mechanism("planar_three_loop", friction_coefficient=0.1)
+
+
+# ----------------------------------------------------------------------------- analyses
+def test_friction_workspace_analysis_is_the_library_workspace():
+    """``cableloop analyze friction_workspace``: its fractions are in_workspace's on its grid, and
+    its loop profile is the statics moving each way."""
+    from cableloop_sim.analysis.grids import footprint_grid
+    from cableloop_sim.report.catalog import run_analysis
+    res = run_analysis("friction_workspace", quick=True)
+    mus = res.data["mu"]
+    assert mus == [0.0, 0.2]
+    grid = footprint_grid(load_mechanism("planar_symmetric"), 15)
+    for mu, frac in zip(mus, res.data["fractions"]):
+        ok = load_mechanism("planar_symmetric", friction_coefficient=mu).in_workspace(grid.points[grid.inside])
+        assert frac == pytest.approx(ok.mean(), abs=1e-12)
+    assert res.data["fractions"][1] < res.data["fractions"][0]
+    mech = load_mechanism("planar_symmetric", friction_coefficient=0.2)
+    moving = mech.statics(res.data["pose"], motion=[1.0, 0.0])
+    profile = res.data["profile"]["mu 0.2, moving +x"]["tension"]
+    assert np.allclose(profile, [moving.loop_tensions[0, 0], moving.tensions[0], moving.tensions[1],
+                                 moving.loop_tensions[1, 0]])
+    res.figure.clear()
+
+
+def test_design_for_a_given_friction_honours_the_lowest_loop_tension(rng):
+    """``cableloop design --set friction_coefficient=...``: the usable workspace of the friction
+    design keeps every cable above min_tension all along its loop and every actuator within its
+    force whichever way the pulleys last slipped, and is smaller than the frictionless design's."""
+    from cableloop_sim.design import DesignProblem, design
+    fast = dict(grid=17, final_grid=25, maxiter=5, popsize=5)
+    free = design(DesignProblem("planar_symmetric", (3.0, 3.0), 40.0, **fast))
+    problem = DesignProblem("planar_symmetric", (3.0, 3.0), 40.0, overrides={"friction_coefficient": 0.1}, **fast)
+    rough = design(problem)
+    m = rough.best.mechanism
+    assert m.frictional
+    pts = rough.best.grid.points[rough.best.workspace.ravel()]
+    f_min = float(m.config["min_tension"])
+    for corner in m.box_corners(problem.payload):
+        b = m.tension_bounds(pts, corner)
+        assert np.all(b.low >= f_min - 1e-9)
+        assert np.all(b.actuator_force <= 40.0 + 1e-9)
+    assert rough.best.measure < free.best.measure
+    assert rough.best.max_actuator_force <= 40.0 + 1e-9

@@ -38,7 +38,9 @@ def box_corners(mech: Mechanism, f_ext_box: Any = None) -> np.ndarray:
 
 def worst_case(mech: Mechanism, P: Any, f_ext_box: Any = None, chunk: int = 20000) -> WorstCase:
     """Extremes of the statics over the corners of the force box at poses P (all inside the
-    footprint): one batched ``statics`` call per chunk of poses x corners."""
+    footprint): one batched ``statics`` call per chunk of poses x corners. With pulley friction,
+    the lowest tension anywhere along each cable and the largest actuator force over every way
+    the pulleys may last have slipped (``Mechanism.tension_bounds``)."""
     P, _ = as_batch(P, mech.dof, "p")
     corners = box_corners(mech, f_ext_box)
     K = corners.shape[0]
@@ -63,10 +65,14 @@ def worst_case(mech: Mechanism, P: Any, f_ext_box: Any = None, chunk: int = 2000
             fill(s, Q[:h])
             fill(s + h, Q[h:])
             return
-        t = st.tensions.reshape(n, K, -1)
+        t, f_m = st.tensions, st.actuator_forces
+        if mech.frictional:  # at rest: the lowest tension along each loop, whichever way it last slipped
+            bounds = mech.tension_bounds(np.repeat(Q, K, axis=0), np.tile(corners, (n, 1)))
+            t, f_m = bounds.low, bounds.actuator_force
+        t = t.reshape(n, K, -1)
         t_min[s:s + n] = t.min(axis=1)
         arg[s:s + n] = t.argmin(axis=1)
-        fm_max[s:s + n] = np.abs(st.actuator_forces.reshape(n, K, -1)).max(axis=1)
+        fm_max[s:s + n] = np.abs(f_m.reshape(n, K, -1)).max(axis=1)
         if fs_min is not None:
             fs_min[s:s + n] = st.spring_forces.reshape(n, K, -1).min(axis=1)
 

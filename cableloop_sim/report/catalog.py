@@ -37,7 +37,7 @@ def _figure_key(ref: str) -> tuple[float, ...]:
 
 
 def _load_chapters() -> None:
-    from . import ch2, ch3, ch4, ch5, ch6, ch7, limits  # noqa: F401  (they register themselves)
+    from . import ch2, ch3, ch4, ch5, ch6, ch7, friction, limits  # noqa: F401  (they register themselves)
 
 
 def run_analysis(name: str, mechanism: str | None = None, overrides: dict[str, Any] | None = None,
