@@ -51,6 +51,20 @@ schematically can carry its physical length instead (``elastic_length``, ch. 7's
 piece lengths): its stiffness is then EA/elastic_length and ``L_n = L(P_o) - T(P_o)
 elastic_length/EA``.
 
+Pulley friction (issue 13). With friction on a frame pulley (config ``pulleys.friction_*``), the
+piece over it is two tendons, each its own one-sided elastic cable: the span ``cable_<name>``
+(P -> the pulley) and the rest of the piece beyond it, ``beyond_<name>``, joined by a
+cable-transport coordinate ``feed_<name>``: a slide joint s (the cable fed over the pulley into
+the span) whose body both tendons reach along its axis, the span's length shrinking by s and the
+rest's growing by s (the exact routing above), so that s moves cable from one side to the other.
+The joint's net force is T_span - T_beyond, and its dry friction (MuJoCo's ``frictionloss``, a
+soft constraint: sticking, and slipping at the limit) is set by the simulator from the
+neighbouring tensions, (ratio - 1) min(T_span, T_beyond) with the ratio of the pulley's law at
+the present wrap (the layout's, :mod:`cableloop_sim.friction`), so the tension ratio across a
+slipping pulley is the capstan's or the bearing's. The feed body's mass ``feed_mass`` (cable
+inertia the model would otherwise not have) keeps its stretch mode, between two stiff cables,
+within the explicit step (omega h <= 1). Without friction the piece is one tendon, as always.
+
 MJCF export (``spec.to_xml()``) writes numbers with 6 significant digits; reloaded, the model's
 tensions differ from the simulator's by up to ~0.1 N (rounded natural lengths of stiff cables).
 The simulator always uses the in-memory model.
@@ -72,6 +86,8 @@ from . import stops
 CABLE_FORCE_MAX = 1e12
 #: Time constant of the guides' hard stops (joint limits), in time steps (MuJoCo advises >= 2).
 STOP_TIMECONST_STEPS = 2.0
+#: Constraint impedance of the feed joints' dry friction (MuJoCo's largest, mjMAXIMP)
+FEED_IMPEDANCE = 0.9999
 #: Actuator group of the cables' elasticity (hidden in MuJoCo's viewer, which shows groups 0-2).
 CABLE_GROUP = 3
 
@@ -288,6 +304,9 @@ class ModelBuilder:
         self.spec = spec
         self.guides: dict[str, Guide] = {}
         self.cables: list[CableRoute] = []
+        #: the rest of each piece beyond a frictional frame pulley (``beyond_<name>``), by cable index
+        self.beyond: dict[int, CableRoute] = {}
+        self.feeds: dict[int, str] = {}  # cable index -> its feed joint (friction)
         self.servos: list[str] = []  # actuator names, in mech.actuator_names order
         self.springs: list[str] = []  # spring names, in mech.spring_names order
         self.ee_joints: list[str] = []
@@ -510,6 +529,44 @@ class ModelBuilder:
         self.cables.append(route)
         return route
 
+    def over_pulley(self, route: CableRoute, pulley: FramePulley, j: int) -> CableRoute:
+        """The route that continues cable ``route`` (index j in ``mech.cable_names``) beyond its
+        frame pulley: ``route`` itself without friction on pulley j; else ``route`` is closed as
+        the span (ending on a new feed body, ``feed_<name>``) and a new route ``beyond_<name>``
+        leaves the feed body and passes the pulley (see the module docstring)."""
+        layout = getattr(self.mech, "layout", None)
+        if layout is None or layout.frictionless or layout.friction[j].frictionless:
+            return route
+        name = route.name
+        up = np.zeros(3)
+        up[2 if self.dim == 2 else 0] = 1.0  # drawn beside the pulley, out of the robot's plane
+        axis = perpendicular(up, [1.0, 0.0, 0.0] if self.dim == 2 else [0.0, 1.0, 0.0])
+        origin = self.to3(layout.centres[j]) + 0.25 * self.scale * up
+        travel = float(self.scale)  # more cable than any span's change over the footprint
+        feed = self.guide(f"feed_{name}", origin, axis, self.feed_mass(), travel, "feed")
+        # its dry friction as stiff as the step resolves (MuJoCo's default 20 ms time constant would
+        # let a stuck pulley creep, and a slipping one fall short of its ratio, at slow slip)
+        joint = self.spec.joint(feed.name)
+        joint.solref_friction = [STOP_TIMECONST_STEPS * self.timestep, 1.0]
+        # and as hard as MuJoCo allows: a soft dry friction creeps at a speed proportional to
+        # (1 - d)/d under a load below its limit, and a stuck pulley would let its tensions relax
+        joint.solimp_friction = [FEED_IMPEDANCE, FEED_IMPEDANCE, 0.001, 0.5, 2.0]
+        g = 0.01 * self.scale * perpendicular(axis, up)
+        route.attach(feed, -1.0, -g)
+        beyond = CableRoute(f"beyond_{name}", self)
+        beyond.leave(feed, 1.0, g)
+        beyond.via(pulley.leave + 0.02 * self.scale * up, name=f"beyond_{name}_pulley", visual=False)
+        self.beyond[j] = beyond
+        self.feeds[j] = feed.name
+        return beyond
+
+    def feed_mass(self) -> float:
+        """Mass of a feed body: omega h = 1 for its mode between two spans of the home length
+        (k = EA/L each), so that the explicit cable stiffness stays stable at the time step."""
+        EA = float(self.mech.config["cable_stiffness"])
+        L = float(np.min(self.mech.inverse_kinematics(self.mech.home).cable_lengths))
+        return 2.0 * EA / max(L, 1e-9) * self.timestep ** 2
+
     def ee_site(self, name: str, offset: Any) -> str:
         """An extra site on the end-effector (a pulley on P)."""
         self._unique(name)
@@ -530,12 +587,13 @@ class ModelBuilder:
             raise ConfigError(f"{mech.name}: the model's actuators {self.servos} are not {mech.actuator_names}")
         if self.springs != list(mech.spring_names):
             raise ConfigError(f"{mech.name}: the model's springs {self.springs} are not {mech.spring_names}")
-        for c in self.cables:
+        routes = self.cables + [self.beyond[j] for j in sorted(self.beyond)]
+        for c in routes:
             if not c.closed:
                 raise ConfigError(f"cable {c.name}: route not closed")
         spec = self.spec
         elastic = []
-        for c in self.cables:
+        for c in routes:
             t = spec.add_tendon(name=f"cable_{c.name}")
             for s in c.sites:
                 _wrap(t, s)
@@ -560,7 +618,9 @@ class ModelBuilder:
         c_damp = float(mech.config["cable_damping"])
         T0 = np.asarray(mech.statics(mech.home).tensions, dtype=float)
         cables: list[CableConstants] = []
-        for j, (c, act) in enumerate(zip(self.cables, elastic)):
+        tension_of = list(range(len(self.cables))) + sorted(self.beyond)  # the beyond part: its cable's at home
+        for k, (c, act) in enumerate(zip(routes, elastic)):
+            j = tension_of[k]
             tid = mj.mj_name2id(model, mj.mjtObj.mjOBJ_TENDON, f"cable_{c.name}")
             L_geom = float(data.ten_length[tid])
             T_home = max(T0[j], 0.0)
@@ -576,7 +636,9 @@ class ModelBuilder:
             cables.append(CableConstants(c.name, L_geom, L_nat, T_home, L_el, k, b, dict(c.coefficients),
                                          c.span is not None, c.span_offset))
         model = spec.compile()
-        return BuiltModel(spec, model, self, cables, sensors)
+        n = len(self.cables)
+        return BuiltModel(spec, model, self, cables[:n], sensors, cables[n:],
+                          {self.cables[j].name: self.feeds[j] for j in sorted(self.feeds)})
 
     def _elastic(self, name: str) -> Any:
         """The actuator that is cable ``name``'s elasticity (see the module docstring); its bias
@@ -621,7 +683,10 @@ class ModelBuilder:
             if c.span is not None:
                 add("span_lengths", f"span_{c.name}", S.mjSENS_TENDONPOS, O.mjOBJ_TENDON, f"span_{c.name}")
         out["cable_lengths"] = [f"span_{c.name}" if c.span is not None else f"length_{c.name}" for c in self.cables]
-        for field in ("spring_deformations", "spring_forces", "span_lengths"):
+        for j in sorted(self.beyond):  # the tension beyond a frictional frame pulley
+            c = self.beyond[j]
+            add("beyond_tensions", f"tension_{c.name}", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, f"elastic_{c.name}")
+        for field in ("spring_deformations", "spring_forces", "span_lengths", "beyond_tensions"):
             out.setdefault(field, [])
         stops.sensors(self)  # reactions of the hard stops (Simulator.frame_reaction, stop_forces)
         return out
@@ -665,6 +730,9 @@ class BuiltModel:
     cables: list[CableConstants]
     #: SimState field -> the MuJoCo sensors it is read from, in the mechanism's name order
     sensors: dict[str, list[str]] = field(default_factory=dict)
+    #: the pieces beyond frictional frame pulleys (``beyond_<name>``), and each cable's feed joint
+    beyond: list[CableConstants] = field(default_factory=list)
+    feeds: dict[str, str] = field(default_factory=dict)
 
 
 #: Spectral radius above 1 that :func:`step_stability` still calls stable (finite differences).

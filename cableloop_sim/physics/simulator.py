@@ -28,6 +28,12 @@ module) and offers:
 * ``render_png(path, width, height)``: headless picture from the ``overview`` camera, cables
   coloured by tension (red when slack).
 
+Pulley friction (issue 13; :mod:`.builder`): where a frame pulley has friction, the piece over it
+is a span and the rest beyond it (``beyond_tensions`` reports the latter's tension), joined by a
+feed joint whose dry friction :meth:`step` sets every ``friction_update`` steps from the
+neighbouring tensions (the capstan's or bearing's ratio at the present wrap): the tension drops
+across a slipping pulley as the law says, and each span goes slack on its own.
+
 A cable is *slack* when it carries no tension: its elastic actuator is clamped at 0, so its
 tension is exactly 0; the flag uses ``slack_tension`` (1e-3 N) so that a float residue never
 counts as taut. (``min_tension`` of the config is the monitor's stricter working threshold.)
@@ -42,7 +48,7 @@ lightest bodies, from the spectral radius of one linearised step, :func:`.builde
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -69,6 +75,8 @@ class SimState:
     cable_lengths: dict[str, float]  # free span P -> first pulley, as the analytic model
     slack: dict[str, bool]
     piece_lengths: dict[str, float]  # whole cable piece (tendon) length
+    #: with pulley friction: the tension of each piece beyond its frame pulley, by cable name
+    beyond_tensions: dict[str, float] = field(default_factory=dict)
 
     def tensions(self, names: list[str]) -> np.ndarray:
         """Cable tensions as an array in the order ``names`` (e.g. ``mech.cable_names``)."""
@@ -123,12 +131,13 @@ class Simulator:
         self._s = {k: [sensor(n) for n in names] for k, names in self.sensor_names.items()}
         self._s = {k: np.array(v, dtype=int) for k, v in self._s.items()}
         self._cable_tendons = np.array([mj.mj_name2id(m, mj.mjtObj.mjOBJ_TENDON, f"cable_{c}") for c in self.cable_names], dtype=int)
+        self._setup_friction(built)
         # guides: servo ones first, then the passive ones (carriages, connectors ...)
         passive = [g for g in built.builder.guides if g not in self.actuator_names]
         self._guides = self.actuator_names + passive
         self._q_guides = np.array([joint_adr(g) for g in self._guides], dtype=int)
-        self._k_cable = np.array([c.stiffness for c in self.cables])
-        self._T_home = np.array([c.tension_home for c in self.cables])
+        self._k_cable = np.array([c.stiffness for c in self.cables + self._beyond])
+        self._T_home = np.array([c.tension_home for c in self.cables + self._beyond])
         # reported length of a cable without a span tendon: elastic length + stretch
         self._span_offset = np.array([-c.span_offset if c.has_span else c.elastic_length - c.natural_length
                                       for c in self.cables])
@@ -199,6 +208,7 @@ class Simulator:
         if self.spring_names:
             d.qpos[self._q_spring] = kin.springs
         d.qpos[self._follow_q] = self._follow_rows @ p
+        self._ratios_at = -np.inf  # a new pose: the pulleys' wraps anew
         if tensions is not None:
             d.qpos[self._q_guides] += self._stretch_shift(self._vector(tensions, len(self.cable_names), "tensions"))
         self.forward()
@@ -252,6 +262,7 @@ class Simulator:
         """Displacement of every guide (servos then passive) giving each cable the stretch of its
         tension at the present pose: least squares on (T - T_home)/k = (dL/dq) dq, with the
         tendon-length Jacobian taken numerically (routings may be nonlinear, ch. 2)."""
+        tensions = np.concatenate([tensions, tensions[self._beyond_of]])  # stuck pulleys: the same beyond
         dL = (np.maximum(tensions, 0.0) - self._T_home) / self._k_cable
         return np.linalg.lstsq(self._length_jacobian(), dL, rcond=None)[0]
 
@@ -259,15 +270,16 @@ class Simulator:
         """d(cable tendon lengths)/d(guide positions) at the present qpos, central differences."""
         mj, m, d = self._mj, self.model, self.data
         h = 1e-6 * float(self.mech.footprint.scale)
-        J = np.empty((len(self.cable_names), len(self._guides)))
+        rows = np.concatenate([self._cable_tendons, self._beyond_tendons])
+        J = np.empty((len(rows), len(self._guides)))
         for k, adr in enumerate(self._q_guides):
             q = d.qpos[adr]
             d.qpos[adr] = q + h
             mj.mj_fwdPosition(m, d)
-            plus = d.ten_length[self._cable_tendons].copy()
+            plus = d.ten_length[rows].copy()
             d.qpos[adr] = q - h
             mj.mj_fwdPosition(m, d)
-            J[:, k] = (plus - d.ten_length[self._cable_tendons]) / (2 * h)
+            J[:, k] = (plus - d.ten_length[rows]) / (2 * h)
             d.qpos[adr] = q
         mj.mj_fwdPosition(m, d)
         return J
@@ -322,13 +334,68 @@ class Simulator:
         """Advance n time steps in one ``mj_step`` call; raises SolverError if MuJoCo diverged."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise InputError(f"step count must be a positive integer, got {n!r}")
-        self._mj.mj_step(self.model, self.data, nstep=int(n))
+        if self._feed_dofs.size == 0:
+            self._mj.mj_step(self.model, self.data, nstep=int(n))
+        else:
+            self._step_with_friction(int(n))
         self._cache = None
         counts = self._warning_counts()
         if counts != self._warnings:
             self._warnings = counts
             raise SolverError(f"{self.mech.name}: the simulation diverged at t = {self.data.time:.4f} s "
                               "(MuJoCo reset the state); check masses, stiffness and time step")
+
+    # ------------------------------------------------------------------ pulley friction
+    def _setup_friction(self, built: Any) -> None:
+        """Index the feed joints and the tendons around each frictional frame pulley."""
+        mj, m = self._mj, self.model
+        self._beyond = list(built.beyond)
+        names = self.cable_names
+        self._beyond_of = np.array([names.index(c.name[len("beyond_"):]) for c in self._beyond], dtype=int)
+        self._beyond_tendons = np.array([mj.mj_name2id(m, mj.mjtObj.mjOBJ_TENDON, f"cable_{c.name}")
+                                         for c in self._beyond], dtype=int)
+        feeds = [built.feeds[names[j]] for j in self._beyond_of]
+        #: cable name -> its feed joint (the cable fed over its frictional frame pulley into the span)
+        self.feed_joints = {names[j]: f for j, f in zip(self._beyond_of, feeds)}
+        self._feed_dofs = np.array([m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, f)] for f in feeds], dtype=int)
+        act = lambda n: mj.mj_name2id(m, mj.mjtObj.mjOBJ_ACTUATOR, n)  # noqa: E731
+        self._span_act = np.array([act(f"elastic_{names[j]}") for j in self._beyond_of], dtype=int)
+        self._beyond_act = np.array([act(f"elastic_{c.name}") for c in self._beyond], dtype=int)
+        #: steps between updates of the pulleys' friction from the tensions (about 1 ms)
+        self.friction_update = max(1, int(round(1e-3 / float(m.opt.timestep))))
+        self._frictionloss = m.dof_frictionloss  # views, kept: the update runs every few steps
+        self._actuator_force = self.data.actuator_force
+        self._excess = np.zeros(len(self._beyond))
+        self._ratios_at = -np.inf
+        self._span_f, self._beyond_f = _contiguous(self._span_act), _contiguous(self._beyond_act)
+        self._low = np.zeros(len(self._beyond))
+
+    def friction_ratios(self) -> np.ndarray:
+        """T_high / T_low of each frictional frame pulley at the present pose (its law at the
+        layout's wrap there), in the order of ``beyond_tensions``."""
+        layout = self.mech.layout
+        p = np.array(self.data.qpos[self._q_ee])
+        return layout.friction_ratios(layout.spans(p[None]))[0, self._beyond_of]
+
+    def _step_with_friction(self, n: int) -> None:
+        """n steps, the feed joints' dry friction (ratio - 1) min(T_span, T_beyond) refreshed
+        every ``friction_update`` steps (the wrap, and so the ratio, once per call)."""
+        mj, m, d = self._mj, self.model, self.data
+        if self.data.time - self._ratios_at >= 5e-3 or self.data.time < self._ratios_at:
+            # the wrap changes with the pose, slowly: refreshed every 5 ms of simulated time
+            self._excess[:] = self.friction_ratios() - 1.0
+            self._ratios_at = float(self.data.time)
+        f, fl, k, low = self._actuator_force, self._frictionloss, self.friction_update, self._low
+        span, beyond, dofs, excess = self._span_f, self._beyond_f, self._feed_dofs, self._excess
+        done = 0
+        while done < n:
+            # the tensions before the step: the elastic actuators' forces (>= 0) of both sides
+            np.minimum(f[span], f[beyond], out=low)
+            low *= excess
+            fl[dofs] = low
+            chunk = min(k, n - done)
+            mj.mj_step(m, d, nstep=chunk)
+            done += chunk
 
     def _warning_counts(self) -> tuple[int, ...]:
         W = self._mj.mjtWarning
@@ -359,6 +426,7 @@ class Simulator:
             cable_lengths=dict(zip(names, (s[g["cable_lengths"]] + self._span_offset).tolist())),
             slack=dict(zip(names, (tension < self.slack_tension).tolist())),
             piece_lengths=dict(zip(names, s[g["piece_lengths"]].tolist())),
+            beyond_tensions=dict(zip([names[j] for j in self._beyond_of], s[g["beyond_tensions"]].tolist())),
         )
 
     def frame_reaction(self) -> np.ndarray:
@@ -432,6 +500,13 @@ class Simulator:
         if not single:
             raise InputError(f"{name} must have shape ({n},), got {np.shape(value)}")
         return arr[0]
+
+
+def _contiguous(index: np.ndarray) -> Any:
+    """A slice for consecutive indices (a view, no copy in the friction update), else the indices."""
+    if index.size and np.array_equal(index, np.arange(index[0], index[0] + index.size)):
+        return slice(int(index[0]), int(index[0]) + index.size)
+    return index
 
 
 def _positive(value: Any, name: str) -> float:

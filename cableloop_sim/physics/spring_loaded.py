@@ -89,7 +89,8 @@ def build(b: ModelBuilder) -> None:
         b.servo(slider)
         g = 0.025 * s
         for side, first, vias, alpha, beta, sign in (("a", A, vias_a, aa, ba, 1.0), ("b", B, vias_b, ab, bb, -1.0)):
-            route = b.cable(f"{side}{i + 1}", first)
+            j = 2 * i + (side == "b")  # cable order a1 b1 a2 b2 ...
+            route = b.over_pulley(b.cable(f"{side}{i + 1}", first), first, j)  # friction: span + the rest
             for k, v in enumerate(vias):
                 route.via(v, name=f"{side}{i + 1}_guide{k}")
             if alpha == 0:  # Fig. 3.1a: the piece ends on the spring carriage (n_b = delta)
