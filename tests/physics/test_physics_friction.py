@@ -135,3 +135,45 @@ def test_settled_tensions_at_rest_remember_the_direction_of_the_last_motion(run)
     measured, modelled = rest[1.0][0] - rest[-1.0][0], rest[1.0][1] - rest[-1.0][1]
     assert np.abs(modelled).max() > 1.0  # the band beyond the pulleys, about 1.6 N
     assert np.abs(measured - modelled).max() < 0.05 * np.abs(modelled).max()
+
+
+def _drive(sim, mech, move, dt=0.004, hold=0.5):
+    """Command the sliders along a planned move (IK of p(t), velocity feed-forward), then hold;
+    the smallest span and beyond tension seen on the way, by cable."""
+    n = int(round(dt / sim.timestep))
+    lowest = np.full(len(mech.cable_names), np.inf)
+    for k in range(int(round((move.duration + hold) / dt))):
+        p, v, _ = move.sample((k + 1) * dt)
+        sim.command(mech.inverse_kinematics(p).actuators, mech.jacobian(p) @ v)
+        sim.step(n)
+        st = sim.state()
+        span = st.tensions(mech.cable_names)
+        seen = np.minimum(span, [st.beyond_tensions.get(c, t) for c, t in zip(mech.cable_names, span)])
+        lowest = np.minimum(lowest, seen)
+    return lowest
+
+
+def test_the_friction_aware_planner_rejects_what_would_slacken_a_span():
+    """mu = 0.3: a goal near the bottom edge that the frictionless planner plans (every cable
+    >= 1 N in its model) slackens a span beyond its pulley in the simulator; the friction-aware
+    planner rejects it, and a goal it accepts runs with every span taut."""
+    from cableloop_sim.physics import Simulator
+    from cableloop_sim.trajectory import Limits, Move, Rejection, plan_move
+    frictionless = load_mechanism("planar_symmetric")
+    mech = load_mechanism("planar_symmetric", friction_coefficient=0.3)
+    sim = Simulator(mech)
+    z, limits = np.zeros(2), Limits(f_min=1.0)
+    edge = np.array([0.125, -0.233])
+    planned = plan_move(frictionless, z, z, z, edge, limits)
+    assert isinstance(planned, Move)
+    assert isinstance(plan_move(mech, z, z, z, edge, limits), Rejection)
+    sim.reset()
+    assert _drive(sim, mech, planned).min() < sim.slack_tension  # a span went slack
+    plain = Simulator(frictionless)
+    plain.reset()
+    assert _drive(plain, frictionless, planned).min() > 0.5  # without friction it stays taut
+    inside = np.array([0.08, -0.1])
+    accepted = plan_move(mech, z, z, z, inside, limits)
+    assert isinstance(accepted, Move)
+    sim.reset()
+    assert _drive(sim, mech, accepted).min() > 0.5  # taut all the way (the planner kept 1 N)
