@@ -83,7 +83,7 @@ def friction_cost(name: str, mu: float, steps: int, trials: int, timestep: float
     from cableloop_sim.errors import ConfigError
     kind = "bearing" if load_mechanism(name).dof == 3 else "capstan"
     try:
-        mechs = [load_mechanism(name), load_mechanism(name, friction_coefficient=mu, friction_kind=kind)]
+        mechs = [load_mechanism(name), load_mechanism(name, pulley_friction=mu, friction_kind=kind)]
     except ConfigError:
         return None
     sims = [Simulator(m, timestep=timestep) for m in mechs]

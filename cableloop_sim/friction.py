@@ -23,8 +23,8 @@ The friction dissipates (T_high - T_low) |L_dot_j| per pulley (:func:`dissipatio
 what virtual work then loses between the actuators, springs and the end-effector.
 
 Config (section ``pulleys``, shared by every family with frame pulleys, see
-:mod:`cableloop_sim.pulleys`): ``friction_kind`` / ``friction_coefficient`` for every pulley,
-``friction_kinds`` / ``friction_coefficients`` per-pulley overrides. Default: coefficient 0, the
+:mod:`cableloop_sim.pulleys`): ``friction_kind`` / ``pulley_friction`` for every pulley,
+``friction_kinds`` / ``pulley_frictions`` per-pulley overrides. Default: coefficient 0, the
 thesis's frictionless robots, which keep exactly today's code path and numbers.
 """
 from __future__ import annotations
@@ -43,12 +43,12 @@ FRICTION_SCHEMA = {
                                 "T_high/T_low = exp(mu theta) over the wrap) or bearing (a turning pulley losing a "
                                 "fraction of the tension per pulley)", lambda v: v in FRICTION_KINDS,
                            "capstan or bearing", required=False, default="capstan"),
-    "friction_coefficient": Field(float, "mu of every capstan pulley (per radian of wrap), or the loss fraction c "
+    "pulley_friction": Field(float, "mu of every capstan pulley (per radian of wrap), or the loss fraction c "
                                          "of every bearing pulley (0 <= c < 1); 0: frictionless, the thesis's robots",
                                   lambda v: v >= 0, ">= 0", required=False, default=0.0),
     "friction_kinds": Field(dict, "per-pulley friction law overrides ({A1: bearing})", required=False, default={},
                             items=str),
-    "friction_coefficients": Field(dict, "per-pulley friction coefficient overrides ({A1: 0.02})", required=False,
+    "pulley_frictions": Field(dict, "per-pulley friction coefficient overrides ({A1: 0.02})", required=False,
                                    default={}),
 }
 

@@ -16,7 +16,7 @@ ch. 3-5, A_ij of ch. 2) and names them; :func:`frame_pulleys` then applies the c
   loops whose cables leave towards the moving sliders) a non-zero radius is refused rather
   than silently ignored.
 
-* ``friction_kind`` / ``friction_kinds`` and ``friction_coefficient`` / ``friction_coefficients``:
+* ``friction_kind`` / ``friction_kinds`` and ``pulley_friction`` / ``pulley_frictions``:
   each pulley's friction law (:mod:`cableloop_sim.friction`: capstan or bearing), modelled where
   the family's statics take the transmission-side tensions (``friction=True``); a capstan needs
   the wrap angle, so the drawing's exit directions. Elsewhere a non-zero coefficient is refused.
@@ -186,10 +186,10 @@ def _friction_laws(config: MechanismConfig, names: tuple[str, ...], modelled: bo
         if value not in FRICTION_KINDS:
             raise ConfigError(f"{src}: 'pulleys.friction_kinds.{name}' must be capstan or bearing, got {value!r}")
         kinds[names.index(name)] = value
-    coeffs = [float(config.get("friction_coefficient", 0.0))] * len(names)
-    for name, value in _per_pulley(config, "friction_coefficients", names).items():
+    coeffs = [float(config.get("pulley_friction", 0.0))] * len(names)
+    for name, value in _per_pulley(config, "pulley_frictions", names).items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
-            raise ConfigError(f"{src}: 'pulleys.friction_coefficients.{name}' must be a coefficient >= 0, got {value!r}")
+            raise ConfigError(f"{src}: 'pulleys.pulley_frictions.{name}' must be a coefficient >= 0, got {value!r}")
         coeffs[names.index(name)] = float(value)
     laws = tuple(FrictionLaw(k, c) for k, c in zip(kinds, coeffs))
     for name, law in zip(names, laws):

@@ -13,7 +13,9 @@ from cableloop_sim.shipped import available_mechanisms
 from cableloop_sim.trajectory import Limits, Move, Rejection, plan_move
 from tests.helpers import random_poses
 
-PLANAR = ("planar_symmetric", "planar_nonsymmetric", "planar_simple_spool")
+#: the shipped mechanisms with frame pulleys (the config key exists for them)
+FRAMED = [n for n in available_mechanisms()
+          if "pulley_friction" in {k for s in load_mechanism(n).full_schema().values() for k in s}]
 
 
 def _fd(fun, P, V, h=1e-6):
@@ -22,13 +24,11 @@ def _fd(fun, P, V, h=1e-6):
 
 
 # ----------------------------------------------------------------------------- zero friction
-@pytest.mark.parametrize("name", available_mechanisms())
+@pytest.mark.parametrize("name", FRAMED)
 def test_zero_friction_reproduces_every_result_exactly(name, rng):
-    """friction_coefficient 0 written out is the default: the same statics, dynamics and rule."""
+    """pulley_friction 0 written out is the default: the same statics, dynamics and rule."""
     base = load_mechanism(name)
-    if "friction_coefficient" not in {k for s in base.full_schema().values() for k in s}:
-        pytest.skip(f"{name} has no frame pulleys")
-    zero = load_mechanism(name, friction_coefficient=0.0, friction_kind="bearing")
+    zero = load_mechanism(name, pulley_friction=0.0, friction_kind="bearing")
     P = random_poses(base, 40, rng)
     V = rng.normal(size=P.shape)
     A = rng.normal(size=P.shape)
@@ -44,7 +44,7 @@ def test_vanishing_friction_goes_through_the_friction_path_to_the_same_numbers(n
     """mu = 1e-15 takes the friction code path (slip, ratios, loop tensions) and lands within
     1e-12 of the frictionless model: the two paths are one model."""
     base = load_mechanism(name)
-    tiny = load_mechanism(name, friction_coefficient=1e-15, friction_kind=kind)
+    tiny = load_mechanism(name, pulley_friction=1e-15, friction_kind=kind)
     assert tiny.frictional and not base.frictional
     P = random_poses(base, 40, rng)
     V, A = rng.normal(size=P.shape), rng.normal(size=P.shape)
@@ -65,7 +65,7 @@ def test_capstan_ratio_over_one_wrapped_pulley(radius, mu, rng):
     span lengthens (the cable leaves towards P, P's side pulls) and exp(mu theta) while it
     shortens, theta the wrap computed here from the drawing: the turn from the span direction
     to the exit (straight down) for a point pulley, the arc (L - sqrt(D^2 - r^2))/r on a round one."""
-    mech = load_mechanism("planar_symmetric", friction_coefficients={"A1": mu}, pulley_radius=radius)
+    mech = load_mechanism("planar_symmetric", pulley_frictions={"A1": mu}, pulley_radius=radius)
     c = mech.layout.centres[0]
     P = random_poses(mech, 20, rng, shrink=0.8)
     if radius == 0:
@@ -85,7 +85,7 @@ def test_capstan_ratio_over_one_wrapped_pulley(radius, mu, rng):
 
 
 def test_bearing_loses_its_fraction_whatever_the_wrap(rng):
-    mech = load_mechanism("spatial_symmetric", friction_kind="bearing", friction_coefficient=0.03)
+    mech = load_mechanism("spatial_symmetric", friction_kind="bearing", pulley_friction=0.03)
     P = random_poses(mech, 10, rng)
     V = rng.normal(size=P.shape)
     f = mech.statics(P, motion=V)
@@ -96,10 +96,10 @@ def test_bearing_loses_its_fraction_whatever_the_wrap(rng):
 
 
 # ----------------------------------------------------------------------------- energy
-@pytest.mark.parametrize("name,law", [("planar_symmetric", {"friction_coefficient": 0.15}),
-                                      ("planar_nonsymmetric", {"friction_coefficient": 0.3, "pulley_radius": 0.01}),
-                                      ("planar_simple_spool", {"friction_coefficient": 0.1}),
-                                      ("spatial_symmetric", {"friction_kind": "bearing", "friction_coefficient": 0.05})])
+@pytest.mark.parametrize("name,law", [("planar_symmetric", {"pulley_friction": 0.15}),
+                                      ("planar_nonsymmetric", {"pulley_friction": 0.3, "pulley_radius": 0.01}),
+                                      ("planar_simple_spool", {"pulley_friction": 0.1}),
+                                      ("spatial_symmetric", {"friction_kind": "bearing", "pulley_friction": 0.05})])
 def test_virtual_work_loses_exactly_the_friction_work(name, law, rng):
     """Quasi-static motion at velocity v: the work rate of the actuators, the springs and the
     external force, f_m . q_dot - f_s . delta_dot + f_ext . v (rates by finite differences of the
@@ -107,7 +107,7 @@ def test_virtual_work_loses_exactly_the_friction_work(name, law, rng):
     and is > 0; without friction it is 0 (poses where every cable pulls: a model's negative
     tension is no cable's)."""
     mech = load_mechanism(name, **law)
-    base = load_mechanism(name, **{k: v for k, v in law.items() if not k.startswith("friction")})
+    base = load_mechanism(name, **{k: v for k, v in law.items() if "friction" not in k})
     P = random_poses(mech, 30, rng, shrink=0.8)
     V = rng.normal(size=P.shape)
     F = rng.normal(size=P.shape)
@@ -135,7 +135,7 @@ def test_the_friction_effect_vanishes_linearly_with_mu(rng):
     P = random_poses(base, 20, rng)
     V = rng.normal(size=P.shape)
     t0 = base.statics(P).tensions
-    d = [load_mechanism("planar_symmetric", friction_coefficient=mu).statics(P, motion=V).tensions - t0
+    d = [load_mechanism("planar_symmetric", pulley_friction=mu).statics(P, motion=V).tensions - t0
          for mu in (1e-4, 5e-5)]
     assert np.abs(d[0]).max() > 1e-5
     assert np.allclose(d[0], 2 * d[1], rtol=1e-2, atol=1e-9)  # O(mu^2) left
@@ -146,7 +146,7 @@ def test_direction_reversal_is_the_mirror_image(name, rng):
     """The rectangle is its own mirror image in x -> -x with A1 <-> A2, B1 <-> B2 (exits kept):
     at a pose on the y axis, moving +x gives loop 1 the tensions loop 2 has moving -x, and the
     sliders' forces swap (with the sign of l_m, mirrored). Friction makes the two differ."""
-    mech = load_mechanism(name, friction_coefficient=0.2)
+    mech = load_mechanism(name, pulley_friction=0.2)
     y = rng.uniform(-0.15, 0.15, size=5)
     P = np.stack([np.zeros_like(y), y], axis=1)
     right, left = mech.statics(P, motion=[1.0, 0.0]), mech.statics(P, motion=[-1.0, 0.0])
@@ -167,7 +167,7 @@ def test_direction_reversal_is_the_mirror_image(name, rng):
 def test_the_rule_keeps_the_lowest_tension_anywhere_along_the_loop(rng):
     """A floor between the lowest loop tension and the lowest span tension: the spans alone
     would pass, the rule names the cable whose tension beyond its pulley is below it."""
-    mech = load_mechanism("planar_symmetric", friction_coefficient=0.3)
+    mech = load_mechanism("planar_symmetric", pulley_friction=0.3)
     p, v = np.array([0.1, -0.05]), np.array([0.3, 1.0])
     f = mech.statics(p, motion=v, f_min=0.0)
     lowest = f.lowest_tensions
@@ -188,7 +188,7 @@ def test_friction_shrinks_the_workspace_at_rest(rng):
     sizes = []
     prev = None
     for mu in (0.0, 0.05, 0.15, 0.3):
-        inside = load_mechanism("planar_symmetric", friction_coefficient=mu).in_workspace(P)
+        inside = load_mechanism("planar_symmetric", pulley_friction=mu).in_workspace(P)
         if prev is not None:
             assert not np.any(inside & ~prev)
         prev = inside
@@ -200,7 +200,7 @@ def test_the_planner_rejects_a_goal_only_friction_makes_slack(rng):
     """A goal inside the frictionless workspace but outside the frictional one: the frictionless
     planner plans it, the friction-aware one rejects it naming a slack cable."""
     base = load_mechanism("planar_symmetric")
-    mech = load_mechanism("planar_symmetric", friction_coefficient=0.3)
+    mech = load_mechanism("planar_symmetric", pulley_friction=0.3)
     P = random_poses(base, 4000, rng, shrink=1.0)
     only = P[base.in_workspace(P) & ~mech.in_workspace(P)]
     goal = only[np.argmin(np.linalg.norm(only, axis=1))]
@@ -214,7 +214,7 @@ def test_the_planner_rejects_a_goal_only_friction_makes_slack(rng):
 def test_actuator_forces_include_the_friction_to_overcome():
     """Pulling the slider one way then the other at the same pose: the difference of its force
     is the friction, with friction-free mid-point within the band."""
-    mech = load_mechanism("planar_symmetric", friction_coefficient=0.1)
+    mech = load_mechanism("planar_symmetric", pulley_friction=0.1)
     base = load_mechanism("planar_symmetric")
     p = np.array([0.03, 0.04])
     J = base.jacobian(p)
@@ -227,9 +227,9 @@ def test_actuator_forces_include_the_friction_to_overcome():
 
 # ----------------------------------------------------------------------------- config
 @pytest.mark.parametrize("overrides,message", [
-    ({"friction_coefficient": 0.1}, "no direction in which its cables leave"),
-    ({"friction_kind": "bearing", "friction_coefficient": 1.0}, "must be below 1"),
-    ({"friction_coefficients": {"C9": 0.1}}, "does not have"),
+    ({"pulley_friction": 0.1}, "no direction in which its cables leave"),
+    ({"friction_kind": "bearing", "pulley_friction": 1.0}, "must be below 1"),
+    ({"pulley_frictions": {"C9": 0.1}}, "does not have"),
     ({"friction_kinds": {"A1": "rolling"}}, "capstan or bearing"),
 ])
 def test_bad_friction_config_is_one_clear_error(overrides, message):
@@ -239,7 +239,7 @@ def test_bad_friction_config_is_one_clear_error(overrides, message):
 
 def test_friction_where_it_is_not_modelled_is_refused():
     with pytest.raises(ConfigError, match="not modelled"):
-        load_mechanism("planar_three_loop", friction_coefficient=0.1)
+        load_mechanism("planar_three_loop", pulley_friction=0.1)
 
 
 # ----------------------------------------------------------------------------- analyses
@@ -253,10 +253,10 @@ def test_friction_workspace_analysis_is_the_library_workspace():
     assert mus == [0.0, 0.2]
     grid = footprint_grid(load_mechanism("planar_symmetric"), 15)
     for mu, frac in zip(mus, res.data["fractions"]):
-        ok = load_mechanism("planar_symmetric", friction_coefficient=mu).in_workspace(grid.points[grid.inside])
+        ok = load_mechanism("planar_symmetric", pulley_friction=mu).in_workspace(grid.points[grid.inside])
         assert frac == pytest.approx(ok.mean(), abs=1e-12)
     assert res.data["fractions"][1] < res.data["fractions"][0]
-    mech = load_mechanism("planar_symmetric", friction_coefficient=0.2)
+    mech = load_mechanism("planar_symmetric", pulley_friction=0.2)
     moving = mech.statics(res.data["pose"], motion=[1.0, 0.0])
     profile = res.data["profile"]["mu 0.2, moving +x"]["tension"]
     assert np.allclose(profile, [moving.loop_tensions[0, 0], moving.tensions[0], moving.tensions[1],
@@ -265,13 +265,13 @@ def test_friction_workspace_analysis_is_the_library_workspace():
 
 
 def test_design_for_a_given_friction_honours_the_lowest_loop_tension(rng):
-    """``cableloop design --set friction_coefficient=...``: the usable workspace of the friction
+    """``cableloop design --set pulley_friction=...``: the usable workspace of the friction
     design keeps every cable above min_tension all along its loop and every actuator within its
     force whichever way the pulleys last slipped, and is smaller than the frictionless design's."""
     from cableloop_sim.design import DesignProblem, design
     fast = dict(grid=17, final_grid=25, maxiter=5, popsize=5)
     free = design(DesignProblem("planar_symmetric", (3.0, 3.0), 40.0, **fast))
-    problem = DesignProblem("planar_symmetric", (3.0, 3.0), 40.0, overrides={"friction_coefficient": 0.1}, **fast)
+    problem = DesignProblem("planar_symmetric", (3.0, 3.0), 40.0, overrides={"pulley_friction": 0.1}, **fast)
     rough = design(problem)
     m = rough.best.mechanism
     assert m.frictional

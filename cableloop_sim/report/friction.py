@@ -55,7 +55,7 @@ def friction_workspace(spec: MechSpec, opts: dict[str, Any], progress: Progress)
     if not mus:
         raise InputError("--mu: give at least one friction coefficient")
     kind = str(opts["kind"])
-    mechs = [spec.load(friction_kind=kind, friction_coefficient=mu) for mu in mus]
+    mechs = [spec.load(friction_kind=kind, pulley_friction=mu) for mu in mus]
     base = mechs[0]
     grid = _grid(base, opts["grid"])
     progress.total = len(mus) + 1

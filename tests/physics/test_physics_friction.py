@@ -42,7 +42,7 @@ def _cycle(sim, mech, periods=1.5, period=4.0, amplitude=0.05, y0=0.03, dt=0.004
 @pytest.fixture(scope="module")
 def run():
     from cableloop_sim.physics import Simulator
-    mech = load_mechanism("planar_symmetric", friction_coefficient=MU)
+    mech = load_mechanism("planar_symmetric", pulley_friction=MU)
     sim = Simulator(mech)
     return mech, sim, _cycle(sim, mech)
 
@@ -51,7 +51,7 @@ def test_zero_friction_builds_todays_model(simulator):
     """mu = 0: one tendon per piece and no feed joint, exactly the model without the key."""
     from cableloop_sim.physics import build_spec
     plain = build_spec(load_mechanism("planar_symmetric")).to_xml()
-    zero = build_spec(load_mechanism("planar_symmetric", friction_coefficient=0.0)).to_xml()
+    zero = build_spec(load_mechanism("planar_symmetric", pulley_friction=0.0)).to_xml()
     assert plain == zero and "feed_" not in zero and "beyond_" not in zero
 
 
@@ -160,7 +160,7 @@ def test_the_friction_aware_planner_rejects_what_would_slacken_a_span():
     from cableloop_sim.physics import Simulator
     from cableloop_sim.trajectory import Limits, Move, Rejection, plan_move
     frictionless = load_mechanism("planar_symmetric")
-    mech = load_mechanism("planar_symmetric", friction_coefficient=0.3)
+    mech = load_mechanism("planar_symmetric", pulley_friction=0.3)
     sim = Simulator(mech)
     z, limits = np.zeros(2), Limits(f_min=1.0)
     edge = np.array([0.125, -0.233])
