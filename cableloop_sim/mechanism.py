@@ -478,7 +478,10 @@ class Mechanism:
             return self._package(P, self._statics(P, F, floor), single, floor)
         if motion is not None:
             V = broadcast_rows(motion, P.shape[0], self.dof, "motion")
-            return self._package(P, self._statics(P, F, floor, slip=self._slip(P, V)), single, floor)
+            slips = self._slips(P, V)  # a pose given no motion (v = 0) rests: every slip corner
+            verdict = None if len(slips) == 1 else all_of(
+                [self._verdict(P, self._statics(P, F, floor, slip=s), floor) for s in slips])
+            return self._package(P, self._statics(P, F, floor, slip=self._slip(P, V)), single, floor, verdict)
         verdict = all_of([self._verdict(P, out, floor) for out in self._static_checks(P, F, floor)])
         return self._package(P, self._statics(P, F, floor, slip=np.zeros((P.shape[0], len(self.layout.names)))),
                              single, floor, verdict)

@@ -283,3 +283,14 @@ def test_design_for_a_given_friction_honours_the_lowest_loop_tension(rng):
         assert np.all(b.actuator_force <= 40.0 + 1e-9)
     assert rough.best.measure < free.best.measure
     assert rough.best.max_actuator_force <= 40.0 + 1e-9
+
+
+def test_a_pose_given_zero_motion_is_judged_at_rest():
+    """motion = 0 is no direction: the rule judges the pose at rest (every slip corner), as
+    without ``motion``; a pose the stuck-at-ratio-1 tensions pass but a slip corner fails."""
+    mech = load_mechanism("planar_symmetric", pulley_friction=0.3)
+    base = load_mechanism("planar_symmetric")
+    P = random_poses(base, 400, np.random.default_rng(3), shrink=1.0)
+    stuck = mech.statics(P, motion=np.zeros(2))
+    assert np.array_equal(stuck.feasible, mech.statics(P).feasible)
+    assert np.any(base.statics(P).feasible & ~stuck.feasible)
