@@ -127,14 +127,14 @@ def _child_main(spec: dict[str, Any], conn: Any) -> None:
     rclpy.init(args=[], context=ctx, domain_id=spec["domain_id"], signal_handler_options=SignalHandlerOptions.NO)
     try:
         from cableloop_sim import load_mechanism
-        from cableloop_sim.as_built import as_built_mechanism
+        from cableloop_sim.as_built import as_built_from, as_built_mechanism
 
         from .driver_node import DriverNode
-        from .suite import _as_built, _ros_value
+        from .parameters import ros_value
         mech = load_mechanism(spec["mechanism"], **spec["overrides"])
-        as_built = _as_built(spec["as_built"])
+        as_built = as_built_from(spec["as_built"])
         extra = {} if as_built is None else {"robot": as_built_mechanism(mech, as_built)}
-        params = [Parameter(k, value=v) for k, v in ((k, _ros_value(v)) for k, v in spec["parameters"].items())
+        params = [Parameter(k, value=v) for k, v in ((k, ros_value(v)) for k, v in spec["parameters"].items())
                   if v is not None]
         kwargs: dict[str, Any] = {"context": ctx, "parameter_overrides": params}
         if spec["params_file"]:

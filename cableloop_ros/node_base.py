@@ -29,7 +29,7 @@ from msgs_py import topics
 from msgs_py.diagnostics import diagnostic_array, diagnostic_status
 from msgs_py.topics import Topic
 
-from .parameters import ParameterTable
+from .parameters import ParameterTable, ros_value
 
 #: Contract section 1: the flat mechanism overrides accepted as ROS parameters, derived from the
 #: config schemas of every family (so a new config key is never missed), aliases included.
@@ -155,7 +155,7 @@ class CableloopNode(Node):
         schema = type(mech).full_schema()
         for fields in schema.values():
             for key, spec in fields.items():
-                value = _ros_value(mech.config.get(key))
+                value = ros_value(mech.config.get(key))
                 if value is None:
                     continue  # a nested list (pulley coordinates...): not a ROS parameter type
                 self._force_override(key, value)
@@ -300,19 +300,6 @@ class CableloopNode(Node):
     def _republish(self) -> None:
         if self._statuses:
             self._diag_pub.publish(diagnostic_array(list(self._statuses.values()), self.stamp_ns()))
-
-
-def _ros_value(value: Any) -> Any:
-    """A config value as a ROS parameter value (floats, bools, strings, flat lists of numbers or
-    strings), or None if ROS has no type for it."""
-    if isinstance(value, (bool, int, float, str)):
-        return value  # an int key (a seed, a count) stays an INTEGER parameter
-    if isinstance(value, list) and value:
-        if all(isinstance(v, str) for v in value):
-            return list(value)
-        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-            return [float(v) for v in value]
-    return None
 
 
 def node_parameters(params: Mapping[str, Any]) -> list[Parameter]:

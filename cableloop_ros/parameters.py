@@ -162,3 +162,20 @@ def ordered(low: str, high: str, unit: str = "") -> Relation:
 
 def known_keys(tables: Iterable[ParameterTable]) -> set[str]:
     return {name for table in tables for name in table.names}
+
+
+def ros_value(value: Any) -> Any:
+    """A config value or override as a ROS parameter value: bools, integers (a seed, a count
+    stays an INTEGER parameter), floats and strings as they are; a flat, non-empty list of
+    strings, of bools or of numbers (as floats: ``travel=[0, 0.1]``); None for what ROS
+    parameters cannot hold (a per-slider ``travel`` is a list of lists; in-process nodes get
+    the mechanism itself, so nothing is lost)."""
+    if isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, list) and value:
+        if all(isinstance(v, str) for v in value) or all(isinstance(v, bool) for v in value):
+            return list(value)
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            return [float(v) for v in value]
+    return None
+

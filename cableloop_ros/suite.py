@@ -32,7 +32,9 @@ from rclpy.signals import SignalHandlerOptions
 import yaml
 
 from cableloop_sim import DEFAULT_MECHANISM, CableloopError, load_mechanism
-from cableloop_sim.as_built import AsBuilt, as_built_mechanism, load_as_built, parse_as_built
+from cableloop_sim.as_built import AsBuilt, as_built_from, as_built_mechanism
+
+from .parameters import ros_value
 
 MODES = ("realtime", "lockstep", "fast")
 LAYOUTS = ("in-process", "driver-process")
@@ -93,18 +95,6 @@ def params_file_mechanism(path: str | os.PathLike[str]) -> tuple[str | None, dic
     return params.get("mechanism"), {k: v for k, v in params.items() if k in OVERRIDE_NAMES}
 
 
-def _ros_value(value: Any) -> Any:
-    """An override as a ROS parameter value: a flat list of numbers as floats (``travel=[0, 0.1]``);
-    None for what ROS parameters cannot hold (a per-slider ``travel`` is a list of lists): the
-    in-process nodes get the mechanism itself, so nothing is lost."""
-    if isinstance(value, list):
-        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
-            return [float(x) for x in value]
-        if not all(isinstance(x, str) for x in value) and not all(isinstance(x, bool) for x in value):
-            return None
-    return value
-
-
 def params_file_as_built(path: str | os.PathLike[str]) -> str | None:
     """The driver's ``as_built`` file named in a ROS parameter file (its ``cableloop_driver``
     or ``/**`` block), or None."""
@@ -138,14 +128,6 @@ class SuiteConfig:
     #: where the driver runs: "in-process" (on the suite's executor; needed by lock-step) or
     #: "driver-process" (its own process, as the hardware would be: real-time and fast modes)
     layout: str = "in-process"
-
-
-def _as_built(value: Any) -> AsBuilt | None:
-    if value is None:
-        return None
-    if isinstance(value, (str, os.PathLike)):
-        return load_as_built(value)
-    return parse_as_built(value, "<as-built deviations>")
 
 
 def as_built_metadata(as_built: AsBuilt | None, robot: Any) -> dict[str, Any]:
@@ -194,7 +176,7 @@ class Suite:
         as_built = self.config.as_built
         if as_built is None and self.config.params_file:
             as_built = params_file_as_built(self.config.params_file)
-        self.as_built = _as_built(as_built)
+        self.as_built = as_built_from(as_built)
         self._as_built_path = os.fspath(as_built) if isinstance(as_built, (str, os.PathLike)) else None
         #: the driver's robot: the nominal mechanism unless an as-built description is given
         self.robot = self.mech if self.as_built is None else as_built_mechanism(self.mech, self.as_built)
@@ -263,7 +245,7 @@ class Suite:
         params = self._node_params(kind)
         kwargs: dict[str, Any] = {"context": self.context,
                                   "parameter_overrides": [Parameter(k, value=v) for k, v in
-                                                          ((k, _ros_value(v)) for k, v in params.items())
+                                                          ((k, ros_value(v)) for k, v in params.items())
                                                           if v is not None]}
         if cfg.params_file:
             kwargs["cli_args"] = ["--ros-args", "--params-file", str(cfg.params_file)]

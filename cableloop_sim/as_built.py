@@ -260,3 +260,14 @@ def _same(a: Any, b: Any) -> bool:
     if isinstance(a, list) and isinstance(b, list):
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
     return a == b
+
+
+def as_built_from(value: Any) -> AsBuilt | None:
+    """The as-built description a suite or driver is given: None (the nominal robot), a file
+    path (:func:`load_as_built`) or the deviations themselves (:func:`parse_as_built`)."""
+    if value is None:
+        return None
+    if isinstance(value, (str, os.PathLike)):
+        return load_as_built(value)
+    return parse_as_built(value, "<as-built deviations>")
+
