@@ -22,6 +22,8 @@ import numpy as np
 
 from cableloop_sim import ConfigError, Mechanism, SolverError
 from cableloop_sim.as_built import as_built_mechanism, load_as_built
+# Longest a set-point is extrapolated with its velocity (s): one bound for the driver and the ROS-free loop
+from cableloop_sim.closed_loop import EXTRAPOLATE_AT_MOST
 from cableloop_sim.physics import Simulator
 from cableloop_sim.sensors import Sensors
 from msgs_py import topics, wire
@@ -53,9 +55,6 @@ PARAMETERS = ParameterTable("cableloop_driver", [
 #: Largest set-point value accepted (m, m/s, N): a larger one is malformed, not a command (and
 #: could only overflow the servo law).
 SETPOINT_LIMIT = 1e6
-#: Longest a set-point is extrapolated with its velocity (s): a stale or oddly stamped one is
-#: held, not run away with.
-EXTRAPOLATE_AT_MOST = 0.1
 #: A set-point stamp within this of the simulated time (s) is on the robot's clock (see _on_setpoint).
 STAMP_ON_OUR_CLOCK = 1.0
 CATCH_UP_CHUNKS = 3  # publish periods a real-time tick steps at once when it is late
