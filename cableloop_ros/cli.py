@@ -278,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     import importlib
     import importlib.util
     for module in ("cableloop_ros.config_cli", "cableloop_ros.bag.cli", "cableloop_ros.sim_cli",
-                   "cableloop_ros.analysis_cli", "cableloop_ros.live_view"):
+                   "cableloop_ros.analysis_cli", "cableloop_ros.live_view", "cableloop_ros.campaign_cli"):
         if importlib.util.find_spec(module) is not None:  # each area adds its own subcommands
             importlib.import_module(module).register_cli(sub)
     return parser
