@@ -66,7 +66,15 @@ class Plan:
             for r, run in enumerate(spec.runs):
                 if run.kind == "goals":
                     plan.schedules[r] = from_csv(nominal, run.options["file"])
-        as_built_mechanism(nominal, sample_as_built(spec, nominal, 0))  # a bad variable fails before any task
+        # a bad variable fails here, once, before any task: first its name, then a drawn sample
+        from ..as_built import AsBuiltError, apply_as_built, parse_as_built
+        from .spec import SpecError
+        where = f"{spec.source}: variables"
+        try:
+            apply_as_built(nominal.config, parse_as_built({k: nominal.config.get(k) for k in spec.variables}, where))
+            as_built_mechanism(nominal, sample_as_built(spec, nominal, 0))
+        except AsBuiltError as exc:
+            raise SpecError(str(exc)) from None
         return plan
 
     def models(self) -> tuple[str, ...]:
