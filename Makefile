@@ -30,7 +30,8 @@ demo: $(STAMP)
 SERIAL_TESTS := $(addprefix tests/integration/,test_cli.py test_cli_errors.py test_driver_holds.py test_driver_pacing.py \
                   test_inputs_recorded.py test_off_the_happy_path.py test_parameters.py \
                   test_realtime_layout.py test_replay_suite.py test_standalone.py) \
-                $(addprefix tests/bag/,test_crash.py test_recorder.py test_replay.py)
+                $(addprefix tests/bag/,test_crash.py test_recorder.py test_replay.py) \
+                tests/campaign/test_campaign_cluster.py
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile $(SERIAL_TESTS:%=--ignore=%)
 	$(BIN)/python -m pytest -q $(SERIAL_TESTS)

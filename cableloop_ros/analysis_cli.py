@@ -5,7 +5,8 @@
     cableloop analyze ANALYSIS --help              the analysis's own options and defaults
     cableloop report [--out DIR] [--quick] [--only A,B]
     cableloop design --mechanism planar_symmetric|spatial_symmetric --payload FX FY [FZ]
-                     --max-actuator-force F [--objective area|mean-rf] [--aspect] [--out DIR]
+                     --max-actuator-force F [--objective area|mean-rf|robust-area] [--aspect] [--out DIR]
+                     [--campaign SPEC [--robust-samples N]] [--scheduler ADDRESS] [--workers N]
 
 The work is done by :mod:`cableloop_sim.report` and :mod:`cableloop_sim.design` (ROS-free); this
 module only parses arguments and prints. Bad input is a :class:`CableloopError` reported in one
@@ -116,17 +117,29 @@ def cmd_report(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------- design
 def cmd_design(args: argparse.Namespace) -> int:
     try:
-        from cableloop_sim.design import DesignProblem, design, design_figure
+        from cableloop_sim.design import DesignProblem, Robustness, dask_mapper, design, design_figure
         from cableloop_sim.config import parse_overrides
         from cableloop_sim.report.progress import Progress
+        robust = None
+        if args.campaign is not None:
+            from cableloop_sim.campaign import load_spec
+            spec = load_spec(args.campaign)
+            p = spec.maps["probability"] if spec.maps else 0.99
+            robust = Robustness(spec, p, args.robust_samples or spec.samples)
         problem = DesignProblem(mechanism=args.mechanism, payload=tuple(_floats(args.payload, "--payload")),
                                 max_actuator_force=_floats([args.max_actuator_force], "--max-actuator-force")[0],
                                 objective=args.objective, aspect=args.aspect,
                                 min_tension=None if args.min_tension is None else _floats([args.min_tension], "--min-tension")[0],
                                 overrides=parse_overrides(args.set), grid=args.grid, final_grid=args.final_grid,
-                                seed=args.seed, maxiter=args.maxiter, popsize=args.popsize)
+                                seed=args.seed, maxiter=args.maxiter, popsize=args.popsize, robust=robust)
         bar = Progress(1, "design", enabled=not args.quiet)
-        result = design(problem, progress=bar)
+        if args.scheduler is None and args.workers is None:
+            result = design(problem, progress=bar)
+        else:  # each generation's population on a Dask cluster (cableloop_sim.campaign.engine)
+            from cableloop_sim.campaign import Engine
+            with Engine(args.scheduler, args.workers) as engine:
+                mapper = (lambda fn, xs: list(map(fn, xs))) if engine.serial else dask_mapper(engine.client)
+                result = design(problem, progress=bar, mapper=mapper)
         bar.close()
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -182,8 +195,18 @@ def register_cli(subparsers: Any) -> None:
     de.add_argument("--payload", nargs="+", required=True, metavar="F",
                     help="half-widths of the external-force box, N: FX FY (planar) or FX FY FZ (spatial)")
     de.add_argument("--max-actuator-force", required=True, metavar="F", help="|f_m| limit of every actuator, N")
-    de.add_argument("--objective", default="area", choices=("area", "mean-rf"),
-                    help="maximise the workspace area/volume or the mean r_f over the footprint")
+    de.add_argument("--objective", default="area", choices=("area", "mean-rf", "robust-area"),
+                    help="maximise the workspace area/volume, the mean r_f over the footprint, or the area feasible "
+                         "with probability >= p for the robots as built of --campaign (robust design)")
+    de.add_argument("--campaign", default=None, metavar="SPEC",
+                    help="robust-area: a campaign spec whose random variables, seed and maps.probability are used")
+    de.add_argument("--robust-samples", type=int, default=None, metavar="N",
+                    help="robust-area: sampled robots per candidate (default: the spec's samples)")
+    de.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="evaluate each generation on this Dask cluster (tcp://HOST:PORT)")
+    de.add_argument("--workers", type=int, default=None, metavar="N",
+                    help="evaluate each generation on a Dask LocalCluster of N processes (0: in this process, "
+                         "generation by generation); with --scheduler: wait for N workers")
     de.add_argument("--aspect", action="store_true", help="also choose the rectangle's aspect ratio (same area)")
     de.add_argument("--min-tension", default=None, help="cable tension floor, N (default: the config's)")
     de.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="mechanism override")

@@ -18,6 +18,10 @@ with the thesis's example as one member of the first population) on a coarse gri
 candidates and the example are re-ranked on a finer grid: the design returned is never worse than
 the thesis's example under the same constraints. The thesis's example is f_o = 2 f_m,max (Sec.
 5.3.1), k = 0, the square.
+
+Robust design (objective ``robust-area``, :class:`Robustness`): the workspace counted is where
+the robots as built drawn from a campaign spec's random variables are feasible with probability
+>= p. Each generation's population can be evaluated at once on a Dask cluster (``mapper``).
 """
 from __future__ import annotations
 
@@ -32,13 +36,26 @@ from scipy.optimize import differential_evolution
 from ._arrays import finite_scalar
 from .analysis.cables import safe_in_workspace, worst_case
 from .analysis.grids import Grid, footprint_grid
-from .errors import InputError
+from .errors import CableloopError, InputError
 from .mechanism import Mechanism
 from .registry import load_mechanism
 from .zonotope import Zonotopes
 
 MECHANISMS = ("planar_symmetric", "spatial_symmetric")
-OBJECTIVES = ("area", "mean-rf")
+OBJECTIVES = ("area", "mean-rf", "robust-area")
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """Robust design (issue 16): the workspace counted is where the robot *as built* is feasible
+    with probability >= ``probability`` over ``samples`` robots drawn from a campaign spec's
+    random variables (:mod:`cableloop_sim.campaign`: the same seeded draws for every candidate,
+    applied on top of the candidate, so a variable centred on the nominal value is centred on the
+    candidate's)."""
+
+    spec: Any  # cableloop_sim.campaign.CampaignSpec
+    probability: float = 0.99
+    samples: int = 20
 
 
 @dataclass(frozen=True)
@@ -61,6 +78,7 @@ class DesignProblem:
     seed: int = 0
     maxiter: int = 30
     popsize: int = 10
+    robust: Robustness | None = None
 
     def check(self) -> "DesignProblem":
         if self.mechanism not in MECHANISMS:
@@ -86,6 +104,9 @@ class DesignProblem:
         for key in ("preload", "stiffness") + (("half_width", "half_height", "half_side") if self.aspect else ()):
             if key in self.overrides:
                 raise InputError(f"override {key!r} is a design variable; leave it out")
+        if (self.objective == "robust-area") != (self.robust is not None):
+            raise InputError("the robust-area objective needs a campaign spec (its random variables), and a campaign "
+                             "spec goes with the robust-area objective")
         if "max_actuator_force" in self.overrides:
             raise InputError("override 'max_actuator_force' is the design's own limit; give it as max_actuator_force")
         return replace(self, payload=payload, max_actuator_force=F)
@@ -115,7 +136,7 @@ class Evaluation:
         return self.stiffness * float(self.mechanism.size) / self.preload if self.preload else math.nan
 
     def objective(self, kind: str) -> float:
-        return self.measure if kind == "area" else self.mean_rf
+        return self.mean_rf if kind == "mean-rf" else self.measure
 
     def summary(self) -> dict[str, Any]:
         m = self.mechanism
@@ -216,7 +237,10 @@ def evaluate(problem: DesignProblem, preload: float, stiffness: float, aspect: f
     f_min = _min_tension(problem, mech)
     F = problem.max_actuator_force
     wc = worst_case(mech, P, np.asarray(problem.payload))
-    ok = safe_in_workspace(mech, P, np.asarray(problem.payload), f_min)  # the feasibility rule, all limits
+    if problem.robust is None:
+        ok = safe_in_workspace(mech, P, np.asarray(problem.payload), f_min)  # the feasibility rule, all limits
+    else:
+        ok = robust_workspace(problem, mech, P, f_min)
     mask = np.zeros(grid.points.shape[0], dtype=bool)
     mask[np.nonzero(inside)[0]] = ok
     mask = grid.reshape(mask)
@@ -239,13 +263,51 @@ def evaluate(problem: DesignProblem, preload: float, stiffness: float, aspect: f
     return Evaluation(float(preload), float(stiffness), float(aspect), mech, grid, keep, frac * total, frac, mean_rf, fm)
 
 
+def robust_workspace(problem: DesignProblem, mech: Mechanism, P: np.ndarray, f_min: float) -> np.ndarray:
+    """Per pose: feasible (the feasibility rule over the payload box) with probability >= p over the
+    robustness samples of the candidate ``mech`` as built."""
+    from .as_built import as_built_mechanism
+    from .campaign.sampling import sample_as_built
+    r = problem.robust
+    hits = np.zeros(P.shape[0])
+    for i in range(r.samples):
+        try:
+            robot = as_built_mechanism(mech, sample_as_built(r.spec, mech, i))
+        except CableloopError:
+            continue  # a sample the model cannot build counts as infeasible everywhere
+        hits += safe_in_workspace(robot, P, np.asarray(problem.payload), f_min)
+    return hits / r.samples >= r.probability
+
+
+class Cost:
+    """The search's cost of a point x (log f_o, kr/f_o[, log gamma]): minus the objective on the
+    search grid. A picklable callable, so a cluster's workers can evaluate it."""
+
+    def __init__(self, problem: DesignProblem, size: float):
+        self.problem, self.size = problem, size
+
+    def decode(self, x: Sequence[float]) -> tuple[float, float, float]:
+        fo = math.exp(x[0])
+        return fo, x[1] * fo / self.size, (math.exp(x[2]) if self.problem.aspect else 1.0)
+
+    def __call__(self, x: Sequence[float]) -> float:
+        p = self.problem
+        return -evaluate(p, *self.decode(x), n=p.grid).objective(p.objective)
+
+
 def thesis_example(problem: DesignProblem) -> tuple[float, float, float]:
     """(f_o, k, gamma) of the thesis's example: f_o = 2 f_m,max (Sec. 5.3.1), k = 0, the square."""
     return 2.0 * problem.max_actuator_force, 0.0, 1.0
 
 
-def design(problem: DesignProblem, progress: Any = None) -> DesignResult:
-    """Optimise the spring (and aspect) for ``problem``; see the module docstring."""
+def design(problem: DesignProblem, progress: Any = None, mapper: Any = None) -> DesignResult:
+    """Optimise the spring (and aspect) for ``problem``; see the module docstring.
+
+    ``mapper``: evaluate each generation's population at once with ``mapper(Cost, points) ->
+    costs`` (e.g. on a Dask cluster, :func:`dask_mapper`); the search then updates its
+    population once per generation (scipy's ``updating="deferred"``), so the result depends on
+    the problem only, not on where or in which order the costs were computed. Without one the
+    population is updated after each evaluation, in this process (the search of earlier releases)."""
     problem = problem.check()
     base = _base(problem)
     size = float(base.size) if not problem.aspect else math.sqrt(float(base.half_width) * float(base.half_height))
@@ -257,23 +319,36 @@ def design(problem: DesignProblem, progress: Any = None) -> DesignResult:
     fo0, k0, g0 = thesis_example(problem)
     x0 = [min(max(math.log(fo0), lo_f), hi_f), 0.0] + ([0.0] if problem.aspect else [])
     seen: dict[tuple[float, ...], float] = {}
-
-    def decode(x: Sequence[float]) -> tuple[float, float, float]:
-        fo = math.exp(x[0])
-        return fo, x[1] * fo / size, (math.exp(x[2]) if problem.aspect else 1.0)
+    cost_of = Cost(problem, size)
+    decode = cost_of.decode
 
     def cost(x: np.ndarray) -> float:
         key = tuple(np.round(x, 12))
         if key not in seen:
-            seen[key] = evaluate(problem, *decode(x), n=problem.grid).objective(problem.objective)
+            seen[key] = -cost_of(x)
             if progress is not None:
                 progress.update()
         return -seen[key]
 
+    def population(_fn: Any, xs: Any) -> list[float]:
+        """A generation at once: the points not seen yet go to ``mapper``, once each."""
+        xs = [np.asarray(x, dtype=float) for x in xs]
+        keys = [tuple(np.round(x, 12)) for x in xs]
+        todo = list(dict.fromkeys(k for k in keys if k not in seen))
+        if todo:
+            first = {k: x for k, x in zip(keys, xs)}
+            for k, c in zip(todo, mapper(cost_of, [first[k] for k in todo])):
+                seen[k] = -float(c)
+            if progress is not None:
+                progress.update(len(todo))
+        return [-seen[k] for k in keys]
+
     if progress is not None:
         progress.total = (problem.maxiter + 1) * problem.popsize * len(bounds)
+    parallel = {} if mapper is None else {"workers": population, "updating": "deferred"}
     differential_evolution(cost, bounds, maxiter=problem.maxiter, popsize=problem.popsize, tol=1e-8,
-                           rng=np.random.default_rng(problem.seed), polish=False, x0=x0, init="latinhypercube")
+                           rng=np.random.default_rng(problem.seed), polish=False, x0=x0, init="latinhypercube",
+                           **parallel)
     # re-rank the best coarse candidates and the thesis's example on the final grid
     final_n = problem.final_grid or (101 if problem.dof == 2 else 31)
     ranked = sorted(seen.items(), key=lambda kv: -kv[1])[:6]
@@ -284,6 +359,14 @@ def design(problem: DesignProblem, progress: Any = None) -> DesignResult:
         if e.objective(problem.objective) > best.objective(problem.objective):
             best = e
     return DesignResult(problem, best, baseline, len(seen))
+
+
+def dask_mapper(client: Any) -> Any:
+    """A ``mapper`` for :func:`design` that evaluates a population on a Dask cluster (one task
+    per candidate; results in the population's order)."""
+    def mapper(fn: Any, xs: list[np.ndarray]) -> list[float]:
+        return client.gather(client.map(fn, xs, pure=False))
+    return mapper
 
 
 def design_figure(result: DesignResult) -> Any:

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .engine import Engine, EngineError, Progress, default_workers
+from ..report.progress import Progress
+from .engine import Engine, EngineError, default_workers
 from .results import Results, collect, versions, write
 from .spec import CampaignSpec, SpecError, load_spec, parse_spec
 from .store import TaskStore
@@ -39,7 +40,7 @@ def run_campaign(spec: CampaignSpec | str | os.PathLike[str], out: str | os.Path
                  scheduler: str | None = None, workers: int | None = None, progress: Any = "stderr",
                  figures: bool = True, on_result: Any = None) -> CampaignRun:
     """Run (or resume) a campaign; see the package docstring. ``workers=0`` without a scheduler
-    runs serially in this process; ``progress=None`` draws no bar."""
+    runs serially in this process; ``progress=None`` draws no bar (else a stream, or "stderr")."""
     if not isinstance(spec, CampaignSpec):
         spec = load_spec(spec)
     if workers is not None and workers < 0:
@@ -53,8 +54,10 @@ def run_campaign(spec: CampaignSpec | str | os.PathLike[str], out: str | os.Path
     done = store.finished()
     todo = [t for t in tasks if t.key not in done]
     t0 = time.monotonic()
-    bar = None if progress is None else Progress(len(tasks), len(tasks) - len(todo),
+    bar = None if progress is None else Progress(len(tasks), f"campaign tasks ({len(tasks) - len(todo)} reused)",
                                                  None if progress == "stderr" else progress)
+    if bar is not None:
+        bar.count = len(tasks) - len(todo)
 
     def finished(key: str, result: Any) -> None:
         store.put(key, result)
@@ -68,6 +71,8 @@ def run_campaign(spec: CampaignSpec | str | os.PathLike[str], out: str | os.Path
         described = engine.describe()
         if todo:
             engine.map(plan, todo, finished, name=f"cableloop-{fingerprint}")
+    if bar is not None:
+        bar.close()
     missing = [t.key for t in tasks if t.key not in store.finished()]
     if missing:  # pragma: no cover - the engine raises first
         raise EngineError(f"{len(missing)} tasks did not finish (first: {missing[0]})")

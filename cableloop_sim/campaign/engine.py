@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import logging
 import os
-import sys
-import time
 from typing import Any, Callable, Sequence
 
 from ..errors import CableloopError
@@ -22,40 +20,6 @@ from .tasks import Plan, run_task
 
 class EngineError(CableloopError):
     """The cluster could not be reached or started, or a task failed on it."""
-
-
-class Progress:
-    """A one-line progress bar on a terminal (redrawn in place), else a line per tenth."""
-
-    def __init__(self, total: int, done: int = 0, stream: Any = None, label: str = "tasks"):
-        self.total, self.done, self.label = total, done, label
-        self.stream = sys.stderr if stream is None else stream
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.t0 = time.monotonic()
-        self._start = done
-        self._last_tenth = -1
-        self.draw()
-
-    def update(self, n: int = 1) -> None:
-        self.done += n
-        self.draw()
-
-    def draw(self) -> None:
-        if self.stream is None or self.total == 0:
-            return
-        frac = self.done / self.total
-        elapsed = time.monotonic() - self.t0
-        rate = (self.done - self._start) / elapsed if elapsed > 0 else 0.0
-        eta = f", ETA {(self.total - self.done) / rate:.0f} s" if rate > 0 and self.done < self.total else ""
-        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
-        line = f"[{bar}] {self.done}/{self.total} {self.label} ({elapsed:.1f} s{eta})"
-        if self.tty:
-            self.stream.write("\r" + line + ("\n" if self.done >= self.total else ""))
-            self.stream.flush()
-        elif int(10 * frac) != self._last_tenth:
-            self._last_tenth = int(10 * frac)
-            self.stream.write(line + "\n")
-            self.stream.flush()
 
 
 def default_workers() -> int:
@@ -79,7 +43,7 @@ class Engine:
         if self.serial:
             return "in this process (serial)"
         if self.scheduler:
-            n = len(self.client.scheduler_info(n_workers=-1).get("workers", {})) if self.client else "?"
+            n = len(self.client.nthreads()) if self.client else "?"
             return f"Dask cluster {self.scheduler} ({n} workers)"
         return f"Dask LocalCluster of {self.workers} worker processes"
 

@@ -159,3 +159,25 @@ def test_the_cli_runs_a_campaign_and_reports_a_bad_spec_in_one_line(tmp_path, ca
     assert main(["campaign", str(tmp_path / "nope.yaml")]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "does not exist" in err
+
+
+def test_robust_design_with_zero_variance_is_the_nominal_design():
+    """A robustness spec whose variables have zero width, at p = 1: every sampled robot is the
+    candidate itself, so the robust design is the nominal one (same search, deferred updating);
+    with tolerances the robust workspace of the chosen design is smaller than its nominal one."""
+    from cableloop_sim.campaign import parse_spec
+    from cableloop_sim.design import DesignProblem, Robustness, design, evaluate
+    small = dict(mechanism="planar_symmetric", payload=(4.0, 4.0), max_actuator_force=30.0, grid=11, final_grid=15,
+                 maxiter=2, popsize=3)
+    serial = lambda fn, xs: list(map(fn, xs))  # noqa: E731
+    nominal = design(DesignProblem(**small), mapper=serial)
+    zero = parse_spec({"mechanism": "planar_symmetric", "samples": 3,
+                       "variables": {"pulley_offsets": {"*": {"dist": "normal", "std": 0.0}}}, "maps": {}})
+    robust = design(DesignProblem(**small, objective="robust-area", robust=Robustness(zero, 1.0, 3)), mapper=serial)
+    assert (robust.best.preload, robust.best.stiffness) == (nominal.best.preload, nominal.best.stiffness)
+    assert robust.best.measure == nominal.best.measure > 0
+    loose = parse_spec({"mechanism": "planar_symmetric", "samples": 6, "seed": 2,
+                        "variables": {"pulley_offsets": {"*": {"dist": "normal", "std": 0.01}}}, "maps": {}})
+    problem = DesignProblem(**small, objective="robust-area", robust=Robustness(loose, 0.9, 6)).check()
+    b = nominal.best
+    assert evaluate(problem, b.preload, b.stiffness, n=15).measure < b.measure
