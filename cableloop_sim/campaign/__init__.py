@@ -38,9 +38,11 @@ class CampaignRun:
 
 def run_campaign(spec: CampaignSpec | str | os.PathLike[str], out: str | os.PathLike[str], *,
                  scheduler: str | None = None, workers: int | None = None, progress: Any = "stderr",
-                 figures: bool = True, on_result: Any = None) -> CampaignRun:
+                 figures: bool = True, on_result: Any = None, engine: Engine | None = None) -> CampaignRun:
     """Run (or resume) a campaign; see the package docstring. ``workers=0`` without a scheduler
-    runs serially in this process; ``progress=None`` draws no bar (else a stream, or "stderr")."""
+    runs serially in this process; ``engine``: an :class:`Engine` already entered (its cluster
+    is kept for the next campaign; ``scheduler`` and ``workers`` are then ignored);
+    ``progress=None`` draws no bar (else a stream, or "stderr")."""
     if not isinstance(spec, CampaignSpec):
         spec = load_spec(spec)
     if workers is not None and workers < 0:
@@ -66,11 +68,17 @@ def run_campaign(spec: CampaignSpec | str | os.PathLike[str], out: str | os.Path
         if on_result is not None:
             on_result(key)
 
-    engine = Engine(scheduler, workers)
-    with engine:
+    own = engine is None
+    engine = Engine(scheduler, workers) if own else engine
+    try:
+        if own:
+            engine.__enter__()
         described = engine.describe()
         if todo:
             engine.map(plan, todo, finished, name=f"cableloop-{fingerprint}")
+    finally:
+        if own:
+            engine.__exit__(None, None, None)
     if bar is not None:
         bar.close()
     missing = [t.key for t in tasks if t.key not in store.finished()]

@@ -18,8 +18,8 @@ from cableloop_sim.analysis import footprint_grid
 from cableloop_sim.campaign import SpecError, load_spec, run_campaign
 
 
-def run(tmp_path, spec, out="out", **kw):
-    return run_campaign(write_spec(tmp_path, spec), tmp_path / out, workers=0, progress=None, **kw)
+def run(tmp_path, spec, out="out", figures=False, **kw):
+    return run_campaign(write_spec(tmp_path, spec), tmp_path / out, workers=0, progress=None, figures=figures, **kw)
 
 
 def test_zero_variance_gives_the_nominal_feasibility_everywhere(tmp_path):
@@ -102,7 +102,7 @@ def test_a_campaign_resumes_from_its_finished_tasks(tmp_path):
 
 
 def test_the_files_carry_the_spec_and_the_versions(tmp_path):
-    r = run(tmp_path, MIXED)
+    r = run(tmp_path, MIXED, figures=True)
     names = {p.name for p in r.files}
     assert {"maps.parquet", "samples.parquet", "trajectories.parquet", "probability.png", "rf_quantiles.png",
             "trajectories.png", "index.html"} <= names

@@ -26,7 +26,7 @@ def serial(tmp_path_factory):
     """The reference: the mixed campaign run serially in this process."""
     d = tmp_path_factory.mktemp("serial")
     spec = write_spec(d, MIXED)
-    run_campaign(spec, d / "out", workers=0, progress=None)
+    run_campaign(spec, d / "out", workers=0, progress=None, figures=False)
     return d / "out"
 
 
@@ -90,7 +90,7 @@ def cluster(tmp_path):
 
 def test_a_local_cluster_of_two_workers_gives_the_serial_results(tmp_path, serial):
     spec = write_spec(tmp_path, MIXED)
-    run = run_campaign(spec, tmp_path / "out", workers=2, progress=None)
+    run = run_campaign(spec, tmp_path / "out", workers=2, progress=None, figures=False)
     assert run.engine == "Dask LocalCluster of 2 worker processes" and run.computed == run.reused + run.computed
     assert_same_results(serial, run.out)
 
@@ -98,7 +98,7 @@ def test_a_local_cluster_of_two_workers_gives_the_serial_results(tmp_path, seria
 def test_a_scheduler_and_a_worker_over_tcp_give_the_serial_results(tmp_path, serial, cluster):
     cluster.add_worker()
     spec = write_spec(tmp_path, MIXED)
-    run = run_campaign(spec, tmp_path / "out", scheduler=cluster.address, workers=1, progress=None)
+    run = run_campaign(spec, tmp_path / "out", scheduler=cluster.address, workers=1, progress=None, figures=False)
     assert run.engine == f"Dask cluster {cluster.address} (1 workers)"
     assert_same_results(serial, run.out)
 
