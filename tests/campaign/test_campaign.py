@@ -181,3 +181,12 @@ def test_robust_design_with_zero_variance_is_the_nominal_design():
     problem = DesignProblem(**small, objective="robust-area", robust=Robustness(loose, 0.9, 6)).check()
     b = nominal.best
     assert evaluate(problem, b.preload, b.stiffness, n=15).measure < b.measure
+
+
+def test_the_shipped_campaign_spec_is_valid():
+    """The README's example: it parses, its variables apply to its mechanism, and it plans its tasks."""
+    from cableloop_sim.campaign import Plan
+    from cableloop_sim.shipped import CONFIG_DIR
+    spec = load_spec(CONFIG_DIR / "campaigns" / "planar_symmetric_tolerances.yaml")
+    tasks = Plan.make(spec).tasks()
+    assert len(tasks) == 200 // 20 + 13 and spec.maps["probability"] == 0.95
