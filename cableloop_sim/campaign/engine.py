@@ -57,7 +57,7 @@ class Engine:
         if self.scheduler:
             try:
                 self.client = Client(self.scheduler, timeout="10s")
-            except (OSError, TimeoutError) as exc:
+            except (OSError, TimeoutError, ValueError, TypeError) as exc:  # unreachable, or not an address
                 raise EngineError(f"cannot reach the Dask scheduler at {self.scheduler}: {exc}") from None
             if self.workers:
                 try:

@@ -40,7 +40,9 @@ class TaskStore:
     def finished(self) -> set[str]:
         if not self.dir.is_dir():
             return set()
-        return {p.name.split(".")[0] for p in self.dir.iterdir() if p.suffix in (".npz", ".json")}
+        # a temporary file (".KEY.PID.tmp.*", left by a crash mid-write) is not a finished task
+        return {p.name.split(".")[0] for p in self.dir.iterdir()
+                if p.suffix in (".npz", ".json") and not p.name.startswith(".")}
 
     def put(self, key: str, result: Any) -> None:
         if isinstance(result, dict) and all(isinstance(v, np.ndarray) for v in result.values()):

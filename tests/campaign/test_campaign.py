@@ -90,9 +90,12 @@ def test_a_campaign_resumes_from_its_finished_tasks(tmp_path):
     removed = sorted((first.out / "tasks").iterdir())[::3]
     for p in removed:
         p.unlink()
+    # what a crash mid-write leaves: a partial temporary file, which is not a finished task
+    (first.out / "tasks" / f".{removed[0].name.split('.')[0]}.999.tmp.npz").write_bytes(b"partial")
     (first.out / "maps.parquet").unlink()
     again = run(tmp_path, MIXED)
     assert again.computed == len(removed) and again.reused == first.computed - len(removed)
+    (again.out / "tasks" / f".{removed[0].name.split('.')[0]}.999.tmp.npz").unlink()
     assert_same_results(tmp_path / "reference", again.out)
     assert tables(again.out)["maps"].equals(before["maps"])
     other = copy.deepcopy(MIXED)

@@ -148,3 +148,15 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
                  "--out", str(tmp_path / "o")]) == 1
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and f"cannot reach the Dask scheduler at tcp://127.0.0.1:{port}" in err
+
+
+def test_design_on_a_local_cluster_is_the_design_in_process(tmp_path, capsys):
+    """``cableloop design --workers 2`` evaluates each generation on a LocalCluster and finds what
+    the same generation-by-generation search finds in this process (``--workers 0``)."""
+    from cableloop_ros.cli import main
+    common = ["design", "--payload", "4", "4", "--max-actuator-force", "30", "--grid", "11", "--final-grid", "15",
+              "--maxiter", "2", "--popsize", "3", "--quiet"]
+    assert main(common + ["--workers", "0", "--out", str(tmp_path / "serial")]) == 0
+    assert main(common + ["--workers", "2", "--out", str(tmp_path / "cluster")]) == 0
+    a, b = (json.loads((tmp_path / d / "design_planar_symmetric.json").read_text()) for d in ("serial", "cluster"))
+    assert a == b and a["evaluations"] > 6
