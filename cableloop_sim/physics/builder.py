@@ -98,6 +98,15 @@ COLOURS = {
 }
 
 
+def set_joint_damping(joint: Any, damping: float) -> None:
+    """Set a single-dof joint's viscous damping in an MjSpec: a per-dof array in MuJoCo 4.x, a
+    number in 3.3 (the last release for Python 3.10)."""
+    if np.ndim(joint.damping) == 0:
+        joint.damping = damping
+    else:
+        joint.damping[0] = damping
+
+
 def _mj():
     """MuJoCo, imported on first use (``import cableloop_sim`` never loads it). Headless Linux
     defaults to EGL rendering (``MUJOCO_GL=egl``) unless the user chose a backend."""
@@ -496,7 +505,7 @@ class ModelBuilder:
         so the cables' dampers see the motion only at the bounces (2 % of critical) and the
         end-effector would roam for tens of seconds."""
         mj = self.mj
-        self.spec.joint(guide.name).damping[0] = float(self.mech.config.get("carriage_damping", 0.0))
+        set_joint_damping(self.spec.joint(guide.name), float(self.mech.config.get("carriage_damping", 0.0)))
         act = self.spec.add_actuator(name=guide.name, trntype=mj.mjtTrn.mjTRN_JOINT, target=guide.name)
         act.gaintype = mj.mjtGain.mjGAIN_FIXED
         act.gainprm[0] = 0.0
