@@ -114,6 +114,9 @@ class DriverNode(CableloopNode):
         self.subscribe(T.SLIDER_SETPOINTS, self._on_setpoint, raw=True)
         self.subscribe(T.DISTURBANCE_WRENCH, self._on_disturbance)
         self.joint_names = m.actuator_names + m.spring_names + ["ee_x", "ee_y", "ee_z"][: m.dof]
+        self.actuators_enabled = True  # /cableloop/enable: false releases them (no actuator force)
+        from .services import add_driver_services
+        add_driver_services(self)
         self._wall0: float | None = None
         self._pulley_cache: tuple | None = None
         self._timer = None
@@ -195,7 +198,7 @@ class DriverNode(CableloopNode):
 
     # -- stepping -------------------------------------------------------------------
     def _command(self) -> None:
-        if self._setpoint is None:
+        if self._setpoint is None or not self.actuators_enabled:
             return
         t_sp, q, v, f = self._setpoint
         t = self.sim.time

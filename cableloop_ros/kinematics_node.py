@@ -74,9 +74,12 @@ class KinematicsNode(CableloopNode):
         self._pub_target, self._pub_set = self.publisher(T.TARGET), self.publisher(T.SLIDER_SETPOINTS)
         self._pub_ten, self._pub_spr = self.publisher(T.TENSION_ESTIMATES), self.publisher(T.SPRING_ESTIMATES)
         self._pub_applied = {kind: self.publisher(t) for kind, t in
-                             (("goal", T.APPLIED_GOAL), ("twist", T.APPLIED_TWIST), ("payload", T.APPLIED_PAYLOAD))}
+                             (("goal", T.APPLIED_GOAL), ("twist", T.APPLIED_TWIST), ("payload", T.APPLIED_PAYLOAD),
+                              ("cmd_vel", T.APPLIED_CMD_VEL), ("path", T.APPLIED_PATH))}
         self.subscribe(T.GOAL, self._on_goal)
         self.subscribe(T.GOAL_TWIST, self._on_twist)
+        self.subscribe(T.CMD_VEL, self._on_twist)  # the same teleop as goal_twist, unstamped
+        self.subscribe(T.PATH, self._on_path)
         self.subscribe(T.PAYLOAD_WRENCH, self._on_payload)
         self._timer = None
         if p["cycle_source"] == "timer":
@@ -86,6 +89,8 @@ class KinematicsNode(CableloopNode):
             # effort); the driver's reliable state stream keeps the cycles on its time grid.
             self.subscribe(T.JOINT_STATES, self._on_state, raw=True)  # only its stamp is read
         self.last_setpoint = None
+        from .services import add_kinematics_services
+        add_kinematics_services(self)  # /cableloop/stop, /cableloop/home
         self.report_mechanism()
         self._apply_compensation()
 
@@ -149,11 +154,20 @@ class KinematicsNode(CableloopNode):
 
     @guarded("teleop", "twist rejected: {error}")
     def _on_twist(self, msg) -> None:
+        """``goal_twist`` (TwistStamped) and ``cmd_vel`` (Twist, no header: frame ``world``)."""
         self.inputs_received += 1
-        self._check_frame(msg)
+        stamped = hasattr(msg, "header")
+        if stamped:
+            self._check_frame(msg)
         v = twist_linear(msg, self.mech.dof)
         check_magnitude("twist.linear", v, INPUT_LIMIT, "m/s")
-        self._pending.append(("twist", v))
+        self._pending.append(("twist" if stamped else "cmd_vel", v))
+
+    @guarded("path", "path rejected: {error}", clears=False)
+    def _on_path(self, msg) -> None:
+        self.inputs_received += 1
+        from .path_input import path_input
+        self._pending.append(("path", path_input(msg, self.mech.dof, self.frame)))
 
     @guarded("payload", "payload rejected: {error}; keeping the present payload")
     def _on_payload(self, msg) -> None:
@@ -180,9 +194,12 @@ class KinematicsNode(CableloopNode):
                 self.generator.set_payload(value)
                 self._pub_applied[kind].publish(wrench_stamped(value, self.frame, stamp))
                 reports.append(("payload", "OK", f"expected payload {value.tolist()} N"))
-            elif kind == "twist":
+            elif kind in ("twist", "cmd_vel"):
                 self.generator.set_twist(value, t)
                 self._pub_applied[kind].publish(twist_stamped(value, self.frame, stamp))
+            elif kind == "path":
+                from .path_input import apply_path
+                reports.append(apply_path(self, value, t, stamp))
             else:
                 res = self.generator.set_goal(value, t)
                 self._pub_applied[kind].publish(point_stamped(value, self.frame, stamp))
@@ -229,7 +246,7 @@ class KinematicsNode(CableloopNode):
             self._pub_spr.publish(wire.encode_joint_state(m.spring_names, sp.spring_deformations, None,
                                                           sp.spring_forces, stamp))
         for report in reports:
-            self.report(*report, always=report[0] == "goal")
+            self.report(*report, always=report[0] in ("goal", "path"))
         self.flush_statuses()
         self.last_setpoint = sp
         self.cycles += 1

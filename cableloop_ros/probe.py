@@ -17,7 +17,7 @@ WATCHED = (topics.TARGET, topics.SLIDER_SETPOINTS, topics.TENSION_ESTIMATES, top
            topics.JOINT_STATES, topics.CABLE_TENSIONS, topics.EE_POSITION, topics.MARKERS,
            topics.DIAGNOSTICS, topics.CLOCK, topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH,
            topics.DISTURBANCE_WRENCH, topics.APPLIED_GOAL, topics.APPLIED_TWIST, topics.APPLIED_PAYLOAD,
-           topics.APPLIED_DISTURBANCE)
+           topics.APPLIED_DISTURBANCE, topics.CMD_VEL, topics.PATH, topics.APPLIED_CMD_VEL, topics.APPLIED_PATH)
 
 
 class Probe(Node):
@@ -37,7 +37,7 @@ class Probe(Node):
             self.create_subscription(t.msg_class, t.name, lambda msg, name=t.name: self._on(name, msg), t.qos)
         pub = lambda t: self.create_publisher(t.msg_class, t.name, t.qos)  # noqa: E731
         self._pubs = {t.name: pub(t) for t in (topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH,
-                                               topics.DISTURBANCE_WRENCH)}
+                                               topics.DISTURBANCE_WRENCH, topics.CMD_VEL, topics.PATH)}
 
     def _on(self, name: str, msg: Any) -> None:
         with self._lock:

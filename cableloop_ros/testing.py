@@ -84,6 +84,42 @@ class SuiteHandle:
         self.probe.publish_twist(v, self._stamp(), frame_id)
         self._count()
 
+    def publish_cmd_vel(self, linear: Iterable[float], angular_z: float = 0.0) -> None:
+        """A geometry_msgs/Twist on ``/cableloop/cmd_vel``, as teleop_twist_keyboard sends it."""
+        from geometry_msgs.msg import Twist
+        x, y, z = (*[float(v) for v in linear], 0.0, 0.0)[:3]
+        msg = Twist()
+        msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.z = x, y, z, float(angular_z)
+        self.publish_raw(topics.CMD_VEL.name, msg)
+
+    def publish_path(self, points: Iterable[Iterable[float]], stamps: Iterable[float] | None = None,
+                     frame_id: str = "world") -> None:
+        """A nav_msgs/Path on ``/cableloop/path``; ``stamps``: arrival times in simulated seconds."""
+        from msgs_py.convert import path_msg
+        ns = None if stamps is None else [int(round(t * 1e9)) for t in stamps]
+        self.publish_raw(topics.PATH.name, path_msg(np.asarray(list(points), float), ns, frame_id, self._stamp()))
+
+    def call(self, service: str, request: Any = None, timeout: float = 5.0) -> Any:
+        """Call a service of the suite from the probe (a separate client node); the response.
+        In lock-step the suite spins (without advancing simulated time) until it arrives."""
+        from msgs_py.services import ALL_SERVICES
+        spec = next((s for s in ALL_SERVICES if s.name == service), None)
+        if spec is None:
+            raise SuiteError(f"unknown service {service!r}; known: {[s.name for s in ALL_SERVICES]}")
+        return self.call_raw(spec.srv_class, service, request, timeout)
+
+    def call_raw(self, srv_class: Any, service: str, request: Any = None, timeout: float = 5.0) -> Any:
+        """Call any service (e.g. a node's lifecycle ``change_state``) from the probe."""
+        clients = self.__dict__.setdefault("_clients", {})
+        client = clients.get(service)
+        if client is None:
+            client = clients[service] = self.probe.create_client(srv_class, service)
+        if not client.wait_for_service(timeout_sec=0.0):
+            self.suite.wait_until(lambda: client.service_is_ready(), timeout, f"service {service}")
+        future = client.call_async(srv_class.Request() if request is None else request)
+        self.suite.wait_until(future.done, timeout, f"the answer of {service}")
+        return future.result()
+
     def publish_payload(self, f: Iterable[float]) -> None:
         self.probe.publish_payload(f, self._stamp())
         self._count()

@@ -9,6 +9,7 @@ end-effector ends at the target rather than off it by the stretch.
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -16,7 +17,8 @@ import numpy as np
 from ._arrays import as_batch
 from .compensation import StretchCompensation
 from .mechanism import Mechanism
-from .trajectory import Limits, Move, Rejection, VelocityTeleop, clamp_goal, explain, plan_move
+from .path_timing import PathRejection, TimedPath, plan_path
+from .trajectory import Limits, Move, Rejection, VelocityTeleop, _braking, clamp_goal, explain, plan_move, quintic
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,7 @@ class ReferenceGenerator:
         self.p, self.v, self.a = p, np.zeros(mech.dof), np.zeros(mech.dof)
         self.t: float | None = None  # time of (p, v, a)
         self.move: Move | None = None
+        self._segments: deque[Move] = deque()  # the rest of a path after ``move``
         self.teleop = VelocityTeleop(mech, limits, timeout=teleop_timeout, p=p.copy())
         self.mode = "hold"  # hold | move | teleop
         self.last_valid_goal = p.copy()
@@ -106,10 +109,40 @@ class ReferenceGenerator:
         self._start(plan)
         return GoalResult(True, goal, f"following goal {_fmt(goal)} (arrives in {plan.duration:.3g} s)")
 
-    def _start(self, plan: Move) -> None:
+    def _start(self, plan: Move, rest: tuple[Move, ...] = ()) -> None:
         self.move = plan
+        self._segments = deque(rest)
         self.mode = "move"
-        self.last_valid_goal = plan.goal.copy()
+        self.last_valid_goal = (rest[-1] if rest else plan).goal.copy()
+
+    def set_path(self, waypoints, t: float, stamps=None) -> TimedPath | PathRejection:
+        """Follow ``waypoints`` in order from the reference state at t
+        (:func:`~cableloop_sim.path_timing.plan_path`; ``stamps``: arrival times, s); a rejected
+        path leaves the present motion as it is."""
+        self._advance(t)
+        plan = plan_path(self.mech, self.p, self.v, self.a, waypoints, self.limits, t0=t, stamps=stamps,
+                         f_ext=self.payload)
+        if isinstance(plan, TimedPath):
+            self._start(plan.segments[0], plan.segments[1:])
+        return plan
+
+    def stop(self, t: float) -> str:
+        """Brake to rest from the reference state at t, within the acceleration limit and
+        feasibly (the braking of :func:`plan_move`), and hold there; returns what happened."""
+        self._advance(t)
+        self.teleop.command, self.teleop.command_time = np.zeros(self.mech.dof), -np.inf
+        speed = float(np.linalg.norm(self.v))
+        if speed == 0.0 and not np.any(self.a):
+            self.mode, self.move, self._segments = "hold", None, deque()
+            return f"already at rest at {_fmt(self.p)}; holding"
+        stop = _braking(self.mech, self.p, self.v, self.a, self.limits, self.payload)
+        if stop is None:  # no admissible braking quintic: hold the present pose at once
+            self.mode, self.move, self._segments = "hold", None, deque()
+            self.v, self.a = np.zeros_like(self.v), np.zeros_like(self.a)
+            return f"holding at {_fmt(self.p)} at once (no admissible braking from {speed:.3g} m/s)"
+        T, p_stop = stop
+        self._start(Move(t, T, quintic(self.p, self.v, self.a, p_stop, T), p_stop))
+        return f"braking from {speed:.3g} m/s to rest at {_fmt(p_stop)} in {T:.3g} s; holding there"
 
     def set_twist(self, velocity, t: float) -> None:
         """A teleop velocity command: the reference switches to teleop from its present state
@@ -117,7 +150,7 @@ class ReferenceGenerator:
         if self.mode != "teleop":
             self.teleop.p, self.teleop.v = self.p.copy(), self.v.copy()
             self.mode = "teleop"
-            self.move = None
+            self.move, self._segments = None, deque()
         self.teleop.set_command(velocity, t)
 
     # -- cycle ---------------------------------------------------------------------
@@ -139,8 +172,10 @@ class ReferenceGenerator:
                 return
         self.t = t
         if self.mode == "move" and self.move is not None:
+            while self._segments and self.move.finished(t):  # the next segment of a path
+                self.move = self._segments.popleft()
             self.p, self.v, self.a = self.move.sample(t)
-            if self.move.finished(t):
+            if self.move.finished(t) and not self._segments:
                 self.p, self.v, self.a = self.move.goal.copy(), np.zeros_like(self.v), np.zeros_like(self.a)
                 self.mode = "hold"
         elif self.mode == "teleop" and dt > 0.0:

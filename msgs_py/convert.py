@@ -14,8 +14,9 @@ from typing import Iterable, NamedTuple, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import (Point, PointStamped, Twist, TwistStamped, Vector3, Wrench,
+from geometry_msgs.msg import (Point, PointStamped, PoseStamped, Twist, TwistStamped, Vector3, Wrench,
                                WrenchStamped)
+from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
@@ -197,6 +198,54 @@ def twist_stamped(v: object, frame_id: str = "world", stamp: Stamp = 0) -> Twist
                         twist=Twist(linear=_from_array("twist.linear", v, Vector3)))
 
 
-def twist_linear(msg: TwistStamped, dim: int) -> np.ndarray:
-    """Linear velocity of shape (dim,); the angular part is checked finite and not used."""
-    return _linear_part("twist.linear", msg.twist.linear, "twist.angular", msg.twist.angular, dim)
+def twist_linear(msg: TwistStamped | Twist, dim: int) -> np.ndarray:
+    """Linear velocity of shape (dim,) of a TwistStamped or a bare Twist (``cmd_vel``, as
+    teleop_twist_keyboard/joy send it); the angular part is checked finite and not used."""
+    twist, where = (msg.twist, "twist.") if hasattr(msg, "twist") else (msg, "")
+    return _linear_part(f"{where}linear", twist.linear, f"{where}angular", twist.angular, dim)
+
+
+#: Most poses accepted in one nav_msgs/Path (each is planned and checked with the model).
+MAX_PATH_POSES = 10_000
+
+
+def path_msg(points: object, stamps: Iterable[Stamp] | None = None, frame_id: str = "world",
+             stamp: Stamp = 0) -> Path:
+    """nav_msgs/Path through ``points`` (n, 2 or 3), each pose stamped with ``stamps`` (ns or
+    Time; None: unstamped, i.e. as fast as allowed), identity orientations."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2:
+        raise MessageError(f"points: expected an (n, 2|3) array, got shape {pts.shape}")
+    stamps = [0] * len(pts) if stamps is None else list(stamps)
+    if len(stamps) != len(pts):
+        raise MessageError(f"stamps: {len(stamps)} for {len(pts)} points")
+    poses = []
+    for p, t in zip(pts, stamps):
+        pose = PoseStamped(header=header(t, frame_id))
+        pose.pose.position = _from_array("point", p, Point)
+        pose.pose.orientation.w = 1.0
+        poses.append(pose)
+    return Path(header=header(stamp, frame_id), poses=poses)
+
+
+def path_arrays(msg: Path, dim: int, frame_ids: Iterable[str] = ("world", "")) -> tuple[np.ndarray, np.ndarray]:
+    """Waypoints (n, dim) and their stamps (n,) in ns (0: not set) of a nav_msgs/Path. The path's
+    frame and every pose's must be among ``frame_ids``; orientations are checked finite and not
+    used (the end-effector is a point). Errors name the pose (``poses[k]``)."""
+    frames = tuple(frame_ids)
+    if msg.header.frame_id not in frames:
+        raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: {frames}")
+    n = len(msg.poses)
+    if n == 0:
+        raise MessageError("poses: the path is empty")
+    if n > MAX_PATH_POSES:
+        raise MessageError(f"poses: {n} poses, more than the {MAX_PATH_POSES} accepted in one path")
+    points, stamps = np.empty((n, _dim(dim))), np.empty(n, dtype=np.int64)
+    for k, pose in enumerate(msg.poses):
+        if pose.header.frame_id not in frames:
+            raise MessageError(f"poses[{k}].header.frame_id is {pose.header.frame_id!r}; accepted: {frames}")
+        o = pose.pose.orientation
+        finite_vector(f"poses[{k}].pose.orientation", [o.x, o.y, o.z, o.w])
+        points[k] = _xyz(f"poses[{k}].pose.position", pose.pose.position, dim)
+        stamps[k] = time_ns(pose.header.stamp)
+    return points, stamps

@@ -61,6 +61,12 @@ GOAL = Topic("/cableloop/goal", _P, INPUT_QOS, "user -> kinematics",
              "Cartesian goal (frame `world` or empty)")
 GOAL_TWIST = Topic("/cableloop/goal_twist", _T, INPUT_QOS, "user -> kinematics",
                    "velocity teleop; linear part used; stops after 0.1 s without input")
+#: The conventional teleop topic (teleop_twist_keyboard, teleop_twist_joy publish unstamped Twist on
+#: ``cmd_vel``; remap it to this): the same limits, timeout and braking as ``goal_twist``.
+CMD_VEL = Topic("/cableloop/cmd_vel", "geometry_msgs/msg/Twist", INPUT_QOS, "user -> kinematics",
+                "velocity teleop as teleop_twist_keyboard/joy send it; as goal_twist, frame `world`")
+PATH = Topic("/cableloop/path", "nav_msgs/msg/Path", INPUT_QOS, "user -> kinematics",
+             "waypoints followed in order (pose stamps: arrival times, or 0: as fast as allowed)")
 PAYLOAD_WRENCH = Topic("/cableloop/payload_wrench", _W, INPUT_QOS, "user -> kinematics",
                        "expected external force for the statics")
 TARGET = Topic("/cableloop/target", _P, STATE_QOS, "kinematics",
@@ -93,6 +99,10 @@ APPLIED_GOAL = Topic("/cableloop/applied/goal", _P, RECORD_QOS, "kinematics",
                      "record: each goal applied, stamped with its cycle")
 APPLIED_TWIST = Topic("/cableloop/applied/goal_twist", _T, RECORD_QOS, "kinematics",
                       "record: each teleop twist applied, stamped with its cycle")
+APPLIED_CMD_VEL = Topic("/cableloop/applied/cmd_vel", _T, RECORD_QOS, "kinematics",
+                        "record: each cmd_vel twist applied, stamped with its cycle (frame `world`)")
+APPLIED_PATH = Topic("/cableloop/applied/path", "nav_msgs/msg/Path", RECORD_QOS, "kinematics",
+                     "record: each path accepted, header stamped with its cycle, poses as sent")
 APPLIED_PAYLOAD = Topic("/cableloop/applied/payload_wrench", _W, RECORD_QOS, "kinematics",
                         "record: each expected payload applied, stamped with its cycle")
 APPLIED_DISTURBANCE = Topic("/cableloop/applied/disturbance_wrench", _W, RECORD_QOS, "driver",
@@ -100,16 +110,19 @@ APPLIED_DISTURBANCE = Topic("/cableloop/applied/disturbance_wrench", _W, RECORD_
 ROSOUT = Topic("/rosout", "rcl_interfaces/msg/Log", ROSOUT_QOS, "all nodes -> recorder",
                "log messages (recorded, not part of the contract table)")
 
-#: The contract table in its order, the record of applied inputs, then ``/rosout`` (recorded too).
+#: The contract table in its order, the record of applied inputs, the standard inputs of issue 14
+#: (``cmd_vel``, ``path``) and their record, then ``/rosout`` (recorded too).
 ALL_TOPICS: tuple[Topic, ...] = (
     GOAL, GOAL_TWIST, PAYLOAD_WRENCH, TARGET, SLIDER_SETPOINTS, TENSION_ESTIMATES,
     SPRING_ESTIMATES, JOINT_STATES, CABLE_TENSIONS, EE_POSITION, DISTURBANCE_WRENCH, MARKERS,
-    DIAGNOSTICS, CLOCK, APPLIED_GOAL, APPLIED_TWIST, APPLIED_PAYLOAD, APPLIED_DISTURBANCE, ROSOUT,
+    DIAGNOSTICS, CLOCK, APPLIED_GOAL, APPLIED_TWIST, APPLIED_PAYLOAD, APPLIED_DISTURBANCE,
+    CMD_VEL, PATH, APPLIED_CMD_VEL, APPLIED_PATH, ROSOUT,
 )
 #: input topic -> the record of what was applied from it
 APPLIED: dict[str, Topic] = {GOAL.name: APPLIED_GOAL, GOAL_TWIST.name: APPLIED_TWIST,
-                             PAYLOAD_WRENCH.name: APPLIED_PAYLOAD, DISTURBANCE_WRENCH.name: APPLIED_DISTURBANCE}
-INPUTS: tuple[Topic, ...] = (GOAL, GOAL_TWIST, PAYLOAD_WRENCH, DISTURBANCE_WRENCH)
+                             PAYLOAD_WRENCH.name: APPLIED_PAYLOAD, DISTURBANCE_WRENCH.name: APPLIED_DISTURBANCE,
+                             CMD_VEL.name: APPLIED_CMD_VEL, PATH.name: APPLIED_PATH}
+INPUTS: tuple[Topic, ...] = (GOAL, GOAL_TWIST, PAYLOAD_WRENCH, DISTURBANCE_WRENCH, CMD_VEL, PATH)
 _BY_NAME = {t.name: t for t in ALL_TOPICS}
 
 
