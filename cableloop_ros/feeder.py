@@ -24,7 +24,8 @@ class GoalFeeder(Node):
         self.published = 0
         self.target: np.ndarray | None = None
         self._pubs = {t.name: self.create_publisher(t.msg_class, t.name, t.qos)
-                      for t in (topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH, topics.DISTURBANCE_WRENCH)}
+                      for t in (topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH, topics.DISTURBANCE_WRENCH,
+                                topics.CMD_VEL, topics.PATH)}
         self.driver_inputs = 0  # of the messages published, those meant for the driver
         self.create_subscription(topics.TARGET.msg_class, topics.TARGET.name, self._on_target, topics.TARGET.qos)
         if timer:

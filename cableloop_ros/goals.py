@@ -159,7 +159,7 @@ class BagInputSource:
     the recorded ``/clock`` at the moment the input was received."""
 
     TOPICS = ("/cableloop/goal", "/cableloop/goal_twist", "/cableloop/payload_wrench",
-              "/cableloop/disturbance_wrench")
+              "/cableloop/disturbance_wrench", "/cableloop/cmd_vel", "/cableloop/path")
 
     def __init__(self, bag: str | Path, topics: tuple[str, ...] | None = None):
         from msgs_py import topics as T
@@ -175,9 +175,13 @@ class BagInputSource:
                 clock_sim.append(time_ns(m.message.clock))
             elif m.topic in records:
                 # ordered by send time: the order the node applied them in, across the topics
-                applied.append((time_ns(m.message.header.stamp), m.publish_time_ns, records[m.topic], m.message))
+                msg = m.message
+                if records[m.topic] == T.CMD_VEL.name:
+                    msg = msg.twist  # recorded stamped (with its cycle); cmd_vel itself is a bare Twist
+                applied.append((time_ns(m.message.header.stamp), m.publish_time_ns, records[m.topic], msg))
             else:
-                raw.append((time_ns(m.message.header.stamp), m.log_time_ns, m.topic, m.message))
+                header = getattr(m.message, "header", None)  # cmd_vel has none: when it was received
+                raw.append((0 if header is None else time_ns(header.stamp), m.log_time_ns, m.topic, m.message))
         self.from_record = bool(applied)
         if self.from_record:
             out = applied
