@@ -30,6 +30,7 @@ from msgs_py.errors import MessageError
 from msgs_py.markers import cable_marker, marker_array, pulley_markers
 
 from .node_base import CableloopNode, check_magnitude, guarded
+from .services import rejoin
 from .parameters import Param, ParameterTable, ordered
 
 PARAMETERS = ParameterTable("cableloop_driver", [
@@ -115,6 +116,7 @@ class DriverNode(CableloopNode):
         self.subscribe(T.DISTURBANCE_WRENCH, self._on_disturbance)
         self.joint_names = m.actuator_names + m.spring_names + ["ee_x", "ee_y", "ee_z"][: m.dof]
         self.actuators_enabled = True  # /cableloop/enable: false releases them (no actuator force)
+        self.rejoin_from = None  # (time, actuator positions) of the last enable
         from .services import add_driver_services
         add_driver_services(self)
         self._wall0: float | None = None
@@ -207,6 +209,8 @@ class DriverNode(CableloopNode):
         # both ways: a stale or oddly stamped set-point is held, not run away with.
         lead = min(max(t - t_sp, -EXTRAPOLATE_AT_MOST), EXTRAPOLATE_AT_MOST)
         ahead = q if v is None else q + v * lead
+        if self.rejoin_from is not None:  # re-enabled: back to the set-points smoothly
+            ahead = rejoin(self, ahead, t)
         self.sim.command(ahead, velocity=v, effort=f)
 
     def _step(self, n: int) -> None:

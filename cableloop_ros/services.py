@@ -79,10 +79,32 @@ def _enable(node: Any, on: bool) -> tuple[bool, str]:
             return True, "actuators already enabled: holding and following the set-points"
         sim.set_actuator_mode("position")  # the servo's reference at the present position: it holds there
         node.actuators_enabled = True
-        return True, "actuators enabled: holding the present position, then following the set-points"
+        node.rejoin_from = (sim.time, sim.state().actuator_positions.copy())
+        return True, (f"actuators enabled: holding the present position, then back to the set-points "
+                      f"over {REJOIN_TIME:g} s")
     if not node.actuators_enabled:
         return True, "actuators already released (no actuator force)"
     sim.set_actuator_mode("force")
     sim.command(np.zeros(len(node.mech.actuator_names)))
     node.actuators_enabled = False
     return True, "actuators released: no actuator force; set-points are ignored until enabled"
+
+
+#: Seconds over which re-enabled actuators go from where the released robot came to rest back to
+#: the set-points (a jump would be a step of the servo: saturated forces and ringing).
+REJOIN_TIME = 0.5
+
+
+def rejoin(node: Any, position: np.ndarray, t: float) -> np.ndarray:
+    """The actuator position to command at simulation time t: the set-point, or after an enable
+    the blend q_hold + s (q_set - q_hold), s a quintic smoothstep over REJOIN_TIME."""
+    start = getattr(node, "rejoin_from", None)
+    if start is None:
+        return position
+    t0, q_hold = start
+    x = (t - t0) / REJOIN_TIME
+    if x >= 1.0:
+        node.rejoin_from = None
+        return position
+    s = x**3 * (10 - 15 * x + 6 * x * x) if x > 0 else 0.0
+    return q_hold + s * (np.asarray(position) - q_hold)
