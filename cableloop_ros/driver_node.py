@@ -29,6 +29,7 @@ from msgs_py.convert import force_array, joint_state_arrays, time_msg, time_ns, 
 from msgs_py.errors import MessageError
 from msgs_py.markers import cable_marker, marker_array, pulley_markers
 
+from .lifecycle import ManagedNode
 from .node_base import CableloopNode, check_magnitude, guarded
 from .services import rejoin
 from .parameters import Param, ParameterTable, ordered
@@ -73,7 +74,7 @@ def catch_up(behind: int) -> int:
     return min(max(CATCH_UP_CHUNKS, (behind + 1) // 2), 50)
 
 
-class DriverNode(CableloopNode):
+class DriverNode(CableloopNode, ManagedNode):
     """The simulated robot. ``self.mech`` is the nominal model (the one the kinematics and
     monitor nodes run, and whose names the topics carry); ``self.robot`` is the robot as built
     (parameter ``as_built``: a file of deviations, :mod:`cableloop_sim.as_built`; or the
@@ -85,14 +86,10 @@ class DriverNode(CableloopNode):
     def __init__(self, *, robot: Mechanism | None = None, **kwargs: Any):
         super().__init__("cableloop_driver", **kwargs)
         p, m = self.params, self.mech
-        if robot is None and p["as_built"]:
-            robot = as_built_mechanism(m, load_as_built(p["as_built"]))
+        self._robot_given = robot
         self.robot = m if robot is None else robot
-        self.sim = Simulator(self.robot, timestep=float(m.config["timestep"]))
-        self.sim.reset(m.home)
-        # what the robot's sensors report (their models are part of the robot as built)
-        self.sensors = Sensors.from_config(self.robot.config, m.cable_names)
-        self.dt = self.sim.timestep
+        self.sim: Simulator | None = None  # the model: loaded by the lifecycle's configure
+        self.dt = float(m.config["timestep"])
         self.check_parameters(p)
         self._rates(p)
         self._setpoint: tuple[float, np.ndarray, np.ndarray | None, np.ndarray | None] | None = None
@@ -104,8 +101,8 @@ class DriverNode(CableloopNode):
         self.clock_holds = 0  # real-time ticks the clock was held for a set-point (max_setpoint_lag)
         self.publishes = 0
         self._diverged_at: float | None = None
-        self._t0_sim = self.sim.time
-        self._stamp_ns = int(round(self._t0_sim * 1e9))
+        self._t0_sim = 0.0
+        self._stamp_ns = 0
         T = topics
         self._pub_js, self._pub_ten, self._pub_ee = self.publisher(T.JOINT_STATES), self.publisher(T.CABLE_TENSIONS), \
             self.publisher(T.EE_POSITION)
@@ -122,11 +119,54 @@ class DriverNode(CableloopNode):
         self._wall0: float | None = None
         self._pulley_cache: tuple | None = None
         self._timer = None
-        self._start_timer()
         self._report_pacing()
+        self.following = False  # set-points followed (active), else the servos hold
+        self._held_at: float | None = None  # when the last deactivate began holding
         self.report_mechanism()
+        self.init_lifecycle()
+
+    # -- lifecycle (cableloop_ros.lifecycle) ----------------------------------------
+    def load_model(self) -> str:
+        """configure: the simulated robot (as built, if given), at home, its clock running."""
+        p, m = self.params, self.mech
+        robot = self._robot_given
+        if robot is None and p["as_built"]:
+            robot = as_built_mechanism(m, load_as_built(p["as_built"]))
+        self.robot = m if robot is None else robot
+        self.sim = Simulator(self.robot, timestep=self.dt)
+        self.sim.reset(m.home)
+        # what the robot's sensors report (their models are part of the robot as built)
+        self.sensors = Sensors.from_config(self.robot.config, m.cable_names)
+        self._t0_sim = self.sim.time
+        self._stamp_ns = int(round(self._t0_sim * 1e9))
+        self._wall0 = None
+        self._start_timer()
         self.report("simulation", "OK", f"{m.name} at home, time step {self.dt:g} s")
         self.publish_state()
+        return f"{self.robot.name} simulated at home (MuJoCo, time step {self.dt:g} s), holding"
+
+    def start_motion(self) -> str:
+        """activate: follow the set-points (from where the servos hold, smoothly)."""
+        if self._held_at is not None:  # re-activated: from the held pose back to the set-points
+            self.rejoin_from = (self.sim.time, self.sim.state().actuator_positions.copy())
+        self.following, self._held_at = True, None
+        return "following /cableloop/slider_setpoints"
+
+    def hold(self) -> str:
+        """deactivate: the servos hold the present actuator positions; set-points are ignored."""
+        self.following, self._held_at = False, self.sim.time
+        if self.actuators_enabled:
+            self.sim.command(self.sim.state().actuator_positions)
+        return "holding the present position; set-points ignored"
+
+    def release_model(self) -> str:
+        """cleanup: stop the simulation and release it."""
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        self.sim, self.sensors, self._setpoint = None, None, None
+        self.report("simulation", "WARN", "no simulation (the driver is unconfigured)")
+        return "simulation released"
 
     # -- parameters -----------------------------------------------------------------
     def check_parameters(self, proposed: Mapping[str, Any]) -> None:
@@ -160,8 +200,9 @@ class DriverNode(CableloopNode):
     def apply_parameters(self, changed: Mapping[str, Any]) -> None:
         self._rates(self.params)
         if {"publish_rate", "real_time_factor"} & set(changed):
-            self._wall0 = None  # re-anchor the pacing at the present simulation time
-            self._start_timer()
+            if self.sim is not None:  # unconfigured: the timer starts at configure
+                self._wall0 = None  # re-anchor the pacing at the present simulation time
+                self._start_timer()
             self._report_pacing()
 
     # -- inputs ---------------------------------------------------------------------
@@ -194,13 +235,15 @@ class DriverNode(CableloopNode):
             raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: {(self.frame, '')}")
         f = force_array(msg, self.mech.dof)
         check_magnitude("wrench.force", f, self.params["max_disturbance"], "N")  # max_disturbance
+        if self.sim is None:
+            raise MessageError("the driver is unconfigured: no simulated robot to push")
         self.sim.apply_force(f)
         self._pub_applied.publish(wrench_stamped(f, self.frame, int(round(self.sim.time * 1e9))))
         self.report("disturbance", "OK", f"applying {f.tolist()} N to the end-effector", always=True)
 
     # -- stepping -------------------------------------------------------------------
     def _command(self) -> None:
-        if self._setpoint is None or not self.actuators_enabled:
+        if self._setpoint is None or not self.actuators_enabled or not self.following:
             return
         t_sp, q, v, f = self._setpoint
         t = self.sim.time
@@ -236,6 +279,8 @@ class DriverNode(CableloopNode):
 
     def advance(self, seconds: float) -> None:
         """Step the simulation by ``seconds`` (whole publish periods), publishing as it goes."""
+        if self.sim is None:
+            raise SolverError("the driver is unconfigured: no simulation to advance (configure it first)")
         self._run(max(1, int(round(seconds / (self.steps_per_publish * self.dt)))))
 
     @guarded("simulation")

@@ -27,6 +27,7 @@ from msgs_py.convert import (force_array, point_array, point_stamped, time_ns, t
                              wrench_stamped)
 from msgs_py.errors import MessageError
 
+from .lifecycle import ManagedNode
 from .node_base import INPUT_LIMIT, CableloopNode, check_magnitude, guarded
 from .parameters import Param, ParameterTable
 
@@ -49,7 +50,7 @@ PARAMETERS = ParameterTable("cableloop_kinematics", [
 ])
 
 
-class KinematicsNode(CableloopNode):
+class KinematicsNode(CableloopNode, ManagedNode):
     PARAMETERS = PARAMETERS
 
     def __init__(self, **kwargs: Any):
@@ -57,7 +58,7 @@ class KinematicsNode(CableloopNode):
         p, m = self.params, self.mech
         # the tension floor is the mechanism's min_tension (itself a read-only parameter)
         self.limits = Limits(p["max_velocity"], p["max_acceleration"], m.config["min_tension"])
-        self.generator = ReferenceGenerator(m, self.limits, p["out_of_workspace"], p["teleop_timeout"])
+        self.generator: ReferenceGenerator | None = None  # the model: loaded by the lifecycle's configure
         self._compensation: StretchCompensation | None = None  # built on first use (a MuJoCo model)
         self._compensation_unavailable: str | None = None
         self.period = 1.0 / p["rate"]
@@ -92,7 +93,29 @@ class KinematicsNode(CableloopNode):
         from .services import add_kinematics_services
         add_kinematics_services(self)  # /cableloop/stop, /cableloop/home
         self.report_mechanism()
+        self.init_lifecycle()
+
+    # -- lifecycle (cableloop_ros.lifecycle) ----------------------------------------
+    def load_model(self) -> str:
+        """configure: the reference generator at home, and the stretch compensation."""
+        p = self.params
+        self.generator = ReferenceGenerator(self.mech, self.limits, p["out_of_workspace"], p["teleop_timeout"])
         self._apply_compensation()
+        return f"reference at home {self._here()}, holding; inputs refused until active"
+
+    def start_motion(self) -> str:
+        return "taking goals, twists and paths"
+
+    def hold(self) -> str:
+        """deactivate: brake to rest within the limits and hold; inputs are refused."""
+        self._pending = [item for item in self._pending if item[0] == "payload"]
+        t = max(self.clock.stamp(self.stamp_ns()) * 1e-9, self.generator.t or 0.0)
+        return self.generator.stop(t) + "; inputs refused until active"
+
+    def release_model(self) -> str:
+        self.generator, self._compensation, self._compensation_unavailable = None, None, None
+        self.last_setpoint = None
+        return "reference generator and compensation released; no set-points"
 
     def _apply_compensation(self) -> None:
         """Set the generator's stretch compensation from the parameter; status
@@ -121,11 +144,11 @@ class KinematicsNode(CableloopNode):
         if {"max_velocity", "max_acceleration"} & set(changed):
             new = Limits(p["max_velocity"], p["max_acceleration"], self.limits.f_min)
             self.limits.max_velocity, self.limits.max_acceleration = new.max_velocity, new.max_acceleration
-        if "out_of_workspace" in changed:
+        if self.generator is not None and "out_of_workspace" in changed:
             self.generator.out_of_workspace = p["out_of_workspace"]
-        if "teleop_timeout" in changed:
+        if self.generator is not None and "teleop_timeout" in changed:
             self.generator.teleop.timeout = p["teleop_timeout"]
-        if "stretch_compensation" in changed:
+        if self.generator is not None and "stretch_compensation" in changed:
             self._apply_compensation()
         if "frame_id" in changed:
             self.frame = p["frame_id"]
@@ -186,9 +209,14 @@ class KinematicsNode(CableloopNode):
 
     def _apply_inputs(self, t: float, stamp: int) -> list[tuple]:
         """Apply queued inputs, each recorded on its ``/cableloop/applied/...`` topic with the
-        cycle stamp; returns the statuses to report (after the set-points are out)."""
+        cycle stamp; returns the statuses to report (after the set-points are out). Inactive, the
+        motion inputs are refused (the payload, a fact about the robot, is kept)."""
         pending, self._pending = self._pending, []
         reports: list[tuple] = []
+        if not self.active and any(kind != "payload" for kind, _ in pending):
+            kinds = sorted({kind for kind, _ in pending if kind != "payload"})
+            reports.append(("lifecycle", "WARN", f"{', '.join(kinds)} refused: {self.inactive_reason()}"))
+            pending = [item for item in pending if item[0] == "payload"]
         for kind, value in pending:
             if kind == "payload":
                 self.generator.set_payload(value)
@@ -223,6 +251,9 @@ class KinematicsNode(CableloopNode):
     @guarded("cycle")
     def cycle(self, now_ns: int | None = None) -> None:
         """Apply pending inputs, advance the reference, publish target, set-points and estimates."""
+        if self.generator is None:  # unconfigured: no model, no set-points
+            self._pending, self._goal_in = [], None
+            return
         stamp = self.clock.stamp(self.stamp_ns() if now_ns is None else now_ns)
         t = stamp * 1e-9
         goal_in, self._goal_in = self._goal_in, None  # cleared even if this cycle fails

@@ -51,8 +51,8 @@ def _inactive(node: Any) -> str | None:
 
 
 def _stop(node: Any) -> tuple[bool, str]:
-    if (why := _inactive(node)) is not None:
-        return False, f"stop refused: {why}"
+    if node.generator is None:  # inactive it holds already; unconfigured there is nothing to stop
+        return False, f"stop refused: {_inactive(node)}"
     node._pending = [item for item in node._pending if item[0] == "payload"]  # inputs not yet applied are dropped
     t, _ = _now(node)
     return True, "stop: " + node.generator.stop(t)
@@ -71,9 +71,9 @@ def _home(node: Any) -> tuple[bool, str]:
 
 
 def _enable(node: Any, on: bool) -> tuple[bool, str]:
-    if (why := _inactive(node)) is not None:
-        return False, f"enable refused: {why}"
-    sim = node.sim
+    sim = node.sim  # active or inactive alike (releasing the actuators must always be possible)
+    if sim is None:
+        return False, f"enable refused: {_inactive(node)}: no simulated robot"
     if on:
         if node.actuators_enabled:
             return True, "actuators already enabled: holding and following the set-points"

@@ -55,6 +55,8 @@ def run_single_node(cls: type, args: Iterable[str] | None = None) -> None:
         rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
         try:
             node = cls(context=context)
+            from .lifecycle import activate
+            activate(node)  # a managed node starts active, as `cableloop run` starts it
         except CableloopError as exc:
             print(f"{getattr(table, 'node', cls.__name__)}: error: {exc}", file=sys.stderr)
             raise SystemExit(1) from None

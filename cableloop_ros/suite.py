@@ -36,6 +36,8 @@ from cableloop_sim.as_built import AsBuilt, as_built_from, as_built_mechanism
 
 from .parameters import ros_value
 
+from .lifecycle import activate
+
 MODES = ("realtime", "lockstep", "fast")
 LAYOUTS = ("in-process", "driver-process")
 #: The monitor's driver timeout (wall clock) in lock-step suites, unless a value is given.
@@ -211,6 +213,7 @@ class Suite:
                 if kind in self.config.nodes and not (kind == "driver" and self.driver_process is not None):
                     self.nodes[kind] = self._make(kind)
                     self.executor.add_node(self.nodes[kind])
+                    activate(self.nodes[kind])  # managed nodes: configure, activate
             if self.driver_process is not None:
                 self._wait_for_driver()
             if self.recorder is not None:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ._arrays import as_batch
+from .braking import brake_to_rest
 from .compensation import StretchCompensation
 from .mechanism import Mechanism
 from .path_timing import PathRejection, TimedPath, plan_path
@@ -135,14 +136,17 @@ class ReferenceGenerator:
         if speed == 0.0 and not np.any(self.a):
             self.mode, self.move, self._segments = "hold", None, deque()
             return f"already at rest at {_fmt(self.p)}; holding"
-        stop = _braking(self.mech, self.p, self.v, self.a, self.limits, self.payload)
-        if stop is None:  # no admissible braking quintic: hold the present pose at once
+        move = brake_to_rest(self.mech, self.p, self.v, self.a, self.limits, t, self.payload)
+        if move is None:
+            stop = _braking(self.mech, self.p, self.v, self.a, self.limits, self.payload)
+            if stop is not None:
+                move = Move(t, stop[0], quintic(self.p, self.v, self.a, stop[1], stop[0]), stop[1])
+        if move is None:  # no admissible braking quintic: hold the present pose at once
             self.mode, self.move, self._segments = "hold", None, deque()
             self.v, self.a = np.zeros_like(self.v), np.zeros_like(self.a)
             return f"holding at {_fmt(self.p)} at once (no admissible braking from {speed:.3g} m/s)"
-        T, p_stop = stop
-        self._start(Move(t, T, quintic(self.p, self.v, self.a, p_stop, T), p_stop))
-        return f"braking from {speed:.3g} m/s to rest at {_fmt(p_stop)} in {T:.3g} s; holding there"
+        self._start(move)
+        return f"braking from {speed:.3g} m/s to rest at {_fmt(move.goal)} in {move.duration:.3g} s; holding there"
 
     def set_twist(self, velocity, t: float) -> None:
         """A teleop velocity command: the reference switches to teleop from its present state
