@@ -41,6 +41,19 @@ class ManagedNode(LifecycleNodeMixin):
         LifecycleNodeMixin.__init__(self, enable_communication_interface=True)
         self.lifecycle_state = "unconfigured"  # reported from the first transition on
 
+    def _LifecycleNodeMixin__change_state(self, transition_id: int) -> TransitionCallbackReturn:
+        """rclpy's transition, refused (``success: false`` and a status) when the present state
+        has no such transition: rclpy itself raises inside the ``change_state`` service callback."""
+        available = {t[0]: t[1] for t in self._state_machine.available_transitions}
+        if transition_id not in available:
+            here = self._state_machine.current_state[1]
+            self.report("lifecycle", self.status_level("lifecycle") or "OK",
+                        f"{here}: transition {transition_id} refused (available here: "
+                        f"{', '.join(sorted(available.values())) or 'none'})", always=True)
+            self.flush_statuses()
+            return FAIL
+        return LifecycleNodeMixin._LifecycleNodeMixin__change_state(self, transition_id)
+
     @property
     def active(self) -> bool:
         return self.lifecycle_state == "active"

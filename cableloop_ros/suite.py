@@ -483,7 +483,7 @@ class Suite:
         t = drv.sim_time_ns()
         for hook in self._hooks:
             hook(t)
-        if kin is not None:
+        if kin is not None and kin.lifecycle_state != "unconfigured":  # unconfigured: no set-points to wait for
             self.wait_until(lambda: kin.get_clock().now().nanoseconds >= t, timeout, "the clock to reach the kinematics node")
             self.spin_pending(kin)
             kin.cycle(now_ns=t)

@@ -31,17 +31,26 @@ RECORD = [
     ("/cableloop/applied/payload_wrench", "geometry_msgs/msg/WrenchStamped"),
     ("/cableloop/applied/disturbance_wrench", "geometry_msgs/msg/WrenchStamped"),
 ]
+#: Issue 14, section 2: the standard inputs (teleop_twist_keyboard's Twist, nav_msgs/Path) and
+#: their record.
+STANDARD_INPUTS = [
+    ("/cableloop/cmd_vel", "geometry_msgs/msg/Twist"),
+    ("/cableloop/path", "nav_msgs/msg/Path"),
+    ("/cableloop/applied/cmd_vel", "geometry_msgs/msg/TwistStamped"),
+    ("/cableloop/applied/path", "nav_msgs/msg/Path"),
+]
 COMMANDS = {"/cableloop/goal", "/cableloop/goal_twist", "/cableloop/payload_wrench",
             "/cableloop/slider_setpoints", "/cableloop/disturbance_wrench"}
 
 
 def test_all_topics_is_the_contract_table_in_order_then_the_record_then_rosout():
-    assert [(t.name, t.type) for t in ALL_TOPICS] == CONTRACT_TABLE + RECORD + [
+    assert [(t.name, t.type) for t in ALL_TOPICS] == CONTRACT_TABLE + RECORD + STANDARD_INPUTS + [
         ("/rosout", "rcl_interfaces/msg/Log")]
     assert {i: r.name for i, r in T.APPLIED.items()} == {
         "/cableloop/goal": "/cableloop/applied/goal", "/cableloop/goal_twist": "/cableloop/applied/goal_twist",
         "/cableloop/payload_wrench": "/cableloop/applied/payload_wrench",
-        "/cableloop/disturbance_wrench": "/cableloop/applied/disturbance_wrench"}
+        "/cableloop/disturbance_wrench": "/cableloop/applied/disturbance_wrench",
+        "/cableloop/cmd_vel": "/cableloop/applied/cmd_vel", "/cableloop/path": "/cableloop/applied/path"}
 
 
 @pytest.mark.parametrize("name,type_name", CONTRACT_TABLE)
