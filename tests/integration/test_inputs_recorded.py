@@ -230,3 +230,52 @@ def test_goals_bag_re_drives_a_split_bag_read_by_rosbags_too(tmp_path):
     assert len(common) >= 0.95 * len(original)
     diff = max(np.abs(original[t] - replayed[t]).max() for t in common)
     assert diff <= 1e-9, diff
+
+
+def test_cmd_vel_and_a_path_are_recorded_as_applied_inputs_and_re_driven(tmp_path):
+    """Issue 14, section 2: teleop on ``/cableloop/cmd_vel`` (bare Twist, as teleop_twist_keyboard
+    sends it) and a nav_msgs/Path are in the bag as applied inputs (read back by rosbags, an
+    independent reader), and ``--goals BAG`` (BagInputSource) re-drives them to the same set-points."""
+    from geometry_msgs.msg import Twist
+    from rosbags.highlevel import AnyReader
+
+    from msgs_py.convert import path_msg
+    suite = Suite(SuiteConfig(nodes=("kinematics", "driver", "monitor", "recorder"), mechanism="planar_symmetric",
+                              mode="lockstep", bag_dir=str(tmp_path), run_id="std"))
+    suite.start()
+    home = suite.mech.home
+    waypoints = home + np.array([[0.03, 0.02], [-0.02, 0.04], [0.0, 0.0]])
+    try:
+        probe = suite.add_node(Probe(context=suite.context))
+        suite.drain(0.05)
+        suite.advance(0.1)
+        for k in range(8):  # teleop_twist_keyboard's 'I' held (x = speed 0.5), then 'k' (zero)
+            twist = Twist()
+            twist.linear.x = 0.5 if k < 7 else 0.0
+            probe.publish_raw(topics.CMD_VEL.name, twist)
+            suite.count_input()
+            suite.advance(0.04)
+        suite.advance(0.5)
+        probe.publish_raw(topics.PATH.name, path_msg(waypoints, None, "world", suite.sim_time_ns))
+        suite.count_input()
+        suite.advance(2.5)
+    finally:
+        suite.stop()
+    bag = tmp_path / "std"
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic in (topics.APPLIED_CMD_VEL.name, topics.APPLIED_PATH.name)]
+        theirs = [(c.topic, reader.deserialize(raw, c.msgtype)) for c, _, raw in reader.messages(connections=conns)]
+    cmd = [m.twist.linear.x for t, m in theirs if t == topics.APPLIED_CMD_VEL.name]
+    assert cmd == [0.5] * 7 + [0.0]
+    paths = [m for t, m in theirs if t == topics.APPLIED_PATH.name]
+    assert len(paths) == 1 and [(p.pose.position.x, p.pose.position.y) for p in paths[0].poses] == \
+        [tuple(w) for w in waypoints.tolist()]
+    source = BagInputSource(bag)
+    assert source.from_record
+    assert [t for _, t, _ in source.items] == [topics.CMD_VEL.name] * 8 + [topics.PATH.name]
+    original = last_per_stamp(m.message for m in iter_decoded(bag, topics=[topics.SLIDER_SETPOINTS.name]))
+    replayed = redrive(bag, max(original) * 1e-9)
+    common = sorted(set(original) & set(replayed))
+    assert len(common) >= 0.95 * len(original)
+    assert max(np.abs(original[t] - replayed[t]).max() for t in common) <= 1e-9
+    assert np.ptp(np.array([original[t] for t in common]), axis=0).max() > 0.02  # the inputs moved it
