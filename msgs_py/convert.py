@@ -206,7 +206,7 @@ def twist_linear(msg: TwistStamped | Twist, dim: int) -> np.ndarray:
 
 
 #: Most poses accepted in one nav_msgs/Path (each is planned and checked with the model).
-MAX_PATH_POSES = 10_000
+MAX_PATH_POSES = 1000
 
 
 def path_msg(points: object, stamps: Iterable[Stamp] | None = None, frame_id: str = "world",
