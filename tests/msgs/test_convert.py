@@ -229,3 +229,54 @@ def test_marker_input_validation():
         M.cable_marker([[[0, 0], [1, 1]]], [1.0, 2.0], 0.0, 1.0)
     with pytest.raises(MessageError, match="pulleys"):
         M.pulley_markers([[0, math.nan]])
+
+
+# -- issue 14, section 2: cmd_vel (bare Twist) and nav_msgs/Path ------------------------------
+
+def test_twist_linear_takes_a_bare_twist_as_teleop_twist_keyboard_sends_it():
+    from geometry_msgs.msg import Twist
+
+    from msgs_py.convert import twist_linear
+    msg = Twist()
+    msg.linear.x, msg.angular.z = 0.5, 1.0  # its 'u' key
+    assert twist_linear(msg, 2).tolist() == [0.5, 0.0]
+    msg.linear.z = 0.5  # its 't' key, on a planar robot
+    with pytest.raises(MessageError, match=r"^linear\.z is 0.5 but the mechanism is planar"):
+        twist_linear(msg, 2)
+    msg.linear.z, msg.angular.x = 0.0, float("nan")
+    with pytest.raises(MessageError, match=r"^angular\[0\] is nan"):
+        twist_linear(msg, 2)
+
+
+def test_path_round_trip_and_its_errors_name_the_pose():
+    import numpy as np
+
+    from msgs_py.convert import MAX_PATH_POSES, path_arrays, path_msg
+    pts = np.array([[0.1, 0.0, 0.02], [0.0, 0.1, 0.0]])
+    points, stamps = path_arrays(path_msg(pts, [1_500_000_000, 2_000_000_000]), 3)
+    assert points.tolist() == pts.tolist() and stamps.tolist() == [1_500_000_000, 2_000_000_000]
+    msg = path_msg(pts)
+    assert path_arrays(msg, 3)[1].tolist() == [0, 0]
+    with pytest.raises(MessageError, match=r"^poses\[0\]\.pose\.position\.z is 0.02 but the mechanism is planar"):
+        path_arrays(msg, 2)
+    msg.poses[1].header.frame_id = "map"
+    with pytest.raises(MessageError, match=r"^poses\[1\]\.header\.frame_id is 'map'"):
+        path_arrays(msg, 3)
+    msg = path_msg(pts)
+    msg.poses[1].pose.orientation.w = float("inf")
+    with pytest.raises(MessageError, match=r"^poses\[1\]\.pose\.orientation\[3\] is inf"):
+        path_arrays(msg, 3)
+    with pytest.raises(MessageError, match="empty"):
+        path_arrays(path_msg(np.zeros((0, 3))), 3)
+    with pytest.raises(MessageError, match=f"more than the {MAX_PATH_POSES}"):
+        path_arrays(path_msg(np.zeros((MAX_PATH_POSES + 1, 2))), 2)
+
+
+def test_the_service_table_names_std_srvs_types():
+    from msgs_py.services import ALL_SERVICES, service_class
+    assert [(s.name, s.type) for s in ALL_SERVICES] == [
+        ("/cableloop/stop", "std_srvs/srv/Trigger"), ("/cableloop/home", "std_srvs/srv/Trigger"),
+        ("/cableloop/enable", "std_srvs/srv/SetBool")]
+    assert all(s.srv_class.__name__ == s.type.rsplit("/", 1)[1] for s in ALL_SERVICES)
+    with pytest.raises(MessageError, match="not installed"):
+        service_class("no_such_srvs/srv/Thing")
