@@ -86,7 +86,8 @@ class DriverNode(CableloopNode, ManagedNode):
     def __init__(self, *, robot: Mechanism | None = None, **kwargs: Any):
         super().__init__("cableloop_driver", **kwargs)
         p, m = self.params, self.mech
-        self._robot_given = robot
+        if robot is None and p["as_built"]:  # checked here: a node never starts with a robot it cannot build
+            robot = as_built_mechanism(m, load_as_built(p["as_built"]))
         self.robot = m if robot is None else robot
         self.sim: Simulator | None = None  # the model: loaded by the lifecycle's configure
         self.dt = float(m.config["timestep"])
@@ -128,11 +129,7 @@ class DriverNode(CableloopNode, ManagedNode):
     # -- lifecycle (cableloop_ros.lifecycle) ----------------------------------------
     def load_model(self) -> str:
         """configure: the simulated robot (as built, if given), at home, its clock running."""
-        p, m = self.params, self.mech
-        robot = self._robot_given
-        if robot is None and p["as_built"]:
-            robot = as_built_mechanism(m, load_as_built(p["as_built"]))
-        self.robot = m if robot is None else robot
+        m = self.mech
         self.sim = Simulator(self.robot, timestep=self.dt)
         self.sim.reset(m.home)
         # what the robot's sensors report (their models are part of the robot as built)

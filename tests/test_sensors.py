@@ -220,6 +220,7 @@ def test_a_standalone_driver_and_a_parameter_file_take_the_sensor_settings(ros_c
         Parameter("mechanism", value="planar_symmetric"), Parameter("load_cell_bias", value=0.5),
         Parameter("encoder_resolution", value=1e-5), Parameter("sensor_seed", value=7)])
     try:
+        node.trigger_configure()  # a managed node: configure loads the simulation and its sensors
         assert node.sensors.models["load_cells"].bias == 0.5
         assert node.sensors.models["encoders"].resolution == 1e-5
         assert node.sensors.seed == 7

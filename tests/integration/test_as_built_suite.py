@@ -137,6 +137,7 @@ def test_a_standalone_driver_reads_its_as_built_parameter(ros_context, tmp_path)
     node = DriverNode(context=context, parameter_overrides=[Parameter("as_built", value=str(EXAMPLE)),
                                                             Parameter("mode", value="lockstep")])
     try:
+        node.trigger_configure()  # a managed node: configure loads the simulation
         assert node.mech.config["pulley_offsets"] == {}
         assert np.allclose(node.robot.anchors - node.mech.anchors,
                            [[0.003, -0.002], [-0.001, 0.0025], [0.0, 0.0015], [-0.002, -0.001]])

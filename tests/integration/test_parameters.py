@@ -297,6 +297,7 @@ def test_a_mechanism_key_given_as_a_ros_parameter_reaches_the_node(ros_context):
     from cableloop_ros.driver_node import DriverNode
     node = DriverNode(context=ros_context(), parameter_overrides=[
         Parameter("mode", value="lockstep"), Parameter("servo_kp", value=12345), Parameter("timestep", value=0.002)])
+    node.trigger_configure()  # a managed node: configure loads the simulation
     assert node.mech.config["servo_kp"] == 12345.0 and node.sim.kp == 12345.0
     assert node.sim.timestep == 0.002 and node.get_parameter("servo_kp").value == 12345.0
     node.destroy_node()
