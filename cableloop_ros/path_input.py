@@ -3,11 +3,11 @@ stamps, the plan (:func:`cableloop_sim.path_timing.plan_path`, through the refer
 and the answer. The node only converts; the time-parametrisation is the library's."""
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from std_msgs.msg import Header
 
 from cableloop_sim.path_timing import TimedPath
 from msgs_py.convert import path_arrays, time_msg
@@ -36,8 +36,8 @@ def path_input(msg: Any, dof: int, frame: str) -> PathInput:
 def apply_path(node: Any, value: PathInput, t: float, stamp: int) -> tuple:
     """Plan and start the path at cycle time t; record it on ``/cableloop/applied/path`` (the
     message as sent, its header stamped with the cycle); return the ``path`` status to report."""
-    record = copy.copy(value.msg)
-    record.header.stamp = time_msg(stamp)
+    record = type(value.msg)(header=Header(stamp=time_msg(stamp), frame_id=value.msg.header.frame_id),
+                             poses=value.msg.poses)
     node._pub_applied["path"].publish(record)
     res = node.generator.set_path(value.points, t, value.stamps)
     n = len(value.points)
