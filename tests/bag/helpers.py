@@ -19,8 +19,15 @@ def sample(topic: str, i: int):
     stamp = 1_000_000_000 + i
     if topic in (T.GOAL.name, T.TARGET.name, T.EE_POSITION.name, T.APPLIED_GOAL.name):
         return C.point_stamped([0.01 * i, -0.02 * i], "world", stamp)
-    if topic in (T.GOAL_TWIST.name, T.APPLIED_TWIST.name):
+    if topic in (T.GOAL_TWIST.name, T.APPLIED_TWIST.name, T.APPLIED_CMD_VEL.name):
         return C.twist_stamped([0.1 + i, 0.2], "world", stamp)
+    if topic == T.CMD_VEL.name:  # a bare Twist, as teleop_twist_keyboard sends it
+        twist = C.twist_stamped([0.5 * i, -0.5, 0.0]).twist
+        twist.angular.z = 1.0
+        return twist
+    if topic in (T.PATH.name, T.APPLIED_PATH.name):  # 1 + i % 3 poses, stamped or not
+        points = [[0.01 * k, 0.02 * i, 0.0] for k in range(1 + i % 3)]
+        return C.path_msg(points, None if i % 2 else [stamp + k for k in range(len(points))], "world", stamp)
     if topic in (T.PAYLOAD_WRENCH.name, T.DISTURBANCE_WRENCH.name, T.APPLIED_PAYLOAD.name, T.APPLIED_DISTURBANCE.name):
         return C.wrench_stamped([1.5 * i, 0.0, -9.81], "world", stamp)
     if topic in (T.SLIDER_SETPOINTS.name, T.JOINT_STATES.name):
