@@ -140,6 +140,8 @@ def _child_main(spec: dict[str, Any], conn: Any) -> None:
         if spec["params_file"]:
             kwargs["cli_args"] = ["--ros-args", "--params-file", str(spec["params_file"])]
         node = DriverNode(mechanism=mech, **extra, **kwargs)
+        from .lifecycle import activate
+        activate(node)  # a managed node: configured (its timer created) and active, as in process
     except Exception as exc:  # noqa: BLE001 - reported to the parent, one line
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
         rclpy.shutdown(context=ctx)
