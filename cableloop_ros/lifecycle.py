@@ -75,8 +75,9 @@ class ManagedNode(LifecycleNodeMixin):
             self.internal_error(f"{state} failed: {type(exc).__name__}: {exc}", traceback.format_exc())
             return FAIL
         self.lifecycle_state = state
+        # not flushed here: at start-up the statuses go out with the first cycle (or the flush
+        # timer), once the node spins and its subscribers can have matched
         self.report("lifecycle", level, f"{state}: {said}", always=True)
-        self.flush_statuses()
         return OK
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
