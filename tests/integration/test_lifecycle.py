@@ -51,7 +51,7 @@ def test_walking_the_kinematics_node_through_its_lifecycle(cableloop_suite):
     goal[0] += 0.05
     # deactivate: the reference holds, inputs are refused with a status
     assert change(h, kin, Transition.TRANSITION_DEACTIVATE) and state(h, kin) == "inactive"
-    assert h.status(f"{kin}: lifecycle")[0] == "WARN"
+    h.wait_for_status(f"{kin}: lifecycle", "WARN", timeout=0.1)
     h.publish_goal(goal)
     level, text = h.wait_for_status(f"{kin}: lifecycle", "WARN", timeout=0.1)
     h.advance(0.3)
@@ -89,7 +89,7 @@ def test_a_deactivated_driver_holds_the_robot_where_it_is(cableloop_suite):
     # the set-points went on to the goal; the robot stayed (within the servo's sag under load)
     assert np.linalg.norm(h.target() - goal) < 1e-9
     assert np.linalg.norm(h.ee_position() - held) < 2e-3 and np.linalg.norm(h.ee_position() - goal) > 0.01
-    assert h.status(f"{drv}: lifecycle")[1].startswith("inactive: holding")
+    assert h.wait_for_status(f"{drv}: lifecycle", "WARN", timeout=0.1)[1].startswith("inactive: holding")
     assert change(h, drv, Transition.TRANSITION_ACTIVATE) and state(h, drv) == "active"
     h.advance(1.0)
     assert np.linalg.norm(h.ee_position() - goal) < 3e-3  # back to following
