@@ -10,7 +10,8 @@ stamped with its cycle (the record ``cableloop run --goals BAG`` re-drives from)
 malformed), ``...: teleop``, ``...: payload`` (ERROR malformed, cleared by the next valid one),
 ``...: mechanism``, ``...: compensation`` (whether the set-points include the cables' elastic
 stretch, parameter ``stretch_compensation``; it says so where the family's routing is not known
-to the compensation: ``planar_decoupled``).
+to the compensation: ``planar_decoupled``), ``...: estimate`` (the state estimate on
+``/cableloop/ee_estimate`` and the optional outer loop: :mod:`cableloop_ros.estimate_output`).
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from msgs_py.convert import (force_array, point_array, point_stamped, time_ns, t
                              wrench_stamped)
 from msgs_py.errors import MessageError
 
+from . import estimate_output
 from .node_base import INPUT_LIMIT, CableloopNode, check_magnitude, guarded
 from .parameters import Param, ParameterTable
 
@@ -46,6 +48,7 @@ PARAMETERS = ParameterTable("cableloop_kinematics", [
     Param("cycle_source", "state", "state: a cycle each time the driver's joint states cross a period boundary of "
           "their stamps; timer: a timer on the node clock; external: the suite calls cycle()",
           choices=("state", "timer", "external"), read_only=True),
+    *estimate_output.PARAMETERS,
 ])
 
 
@@ -85,9 +88,12 @@ class KinematicsNode(CableloopNode):
             # Timers on simulation time fire irregularly when /clock jumps (and /clock is best
             # effort); the driver's reliable state stream keeps the cycles on its time grid.
             self.subscribe(T.JOINT_STATES, self._on_state, raw=True)  # only its stamp is read
+        else:
+            self.subscribe(T.JOINT_STATES, lambda data: self.estimation.on_joint_states(data), raw=True)
         self.last_setpoint = None
         self.report_mechanism()
         self._apply_compensation()
+        self.estimation = estimate_output.EstimateOutput(self)
 
     def _apply_compensation(self) -> None:
         """Set the generator's stretch compensation from the parameter; status
@@ -124,6 +130,8 @@ class KinematicsNode(CableloopNode):
             self._apply_compensation()
         if "frame_id" in changed:
             self.frame = p["frame_id"]
+        if set(estimate_output.NAMES) & set(changed):
+            self.estimation.apply_parameters(changed)
         if "rate" in changed:
             self.period = 1.0 / p["rate"]
             self.clock.set_period(int(round(self.period * 1e9)))
@@ -201,6 +209,7 @@ class KinematicsNode(CableloopNode):
         due = self.clock.due(wire.stamp_ns_of(data) if isinstance(data, bytes) else time_ns(data.header.stamp))
         if due is not None:
             self.cycle(now_ns=due)
+        self.estimation.on_joint_states(data)
 
     # -- cycle ----------------------------------------------------------------------
     @guarded("cycle")

@@ -6,7 +6,9 @@ at once whenever a level changes, never once per sample. Slack follows the one r
 :class:`cableloop_sim.supervision.SlackRule` (hysteresis, on the measurements' stamps, i.e.
 simulation time); tracking and over-tension clear only after ``clear_after`` seconds below their
 limits; driver staleness and node identities use the wall clock, since the simulation clock stops
-with the driver.
+with the driver. Tracking compares the target with the ground truth ``/cableloop/ee_position``;
+on a robot without one (hardware, no motion capture: none for ``truth_timeout``) with the
+state estimate ``/cableloop/ee_estimate`` instead, and its message and ``source`` value say which.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from cableloop_sim import ConfigError, InputError
 from cableloop_sim.supervision import (LivenessCheck, MechanismCheck, PaceCheck, SlackCheck, SlackRule, Status,
                                        TensionCheck, TrackingCheck, WorkspaceCheck)
 from msgs_py import topics, wire
-from msgs_py.convert import force_array, joint_state_arrays, point_array, time_ns
+from msgs_py.convert import force_array, joint_state_arrays, point_array, pose_with_covariance_arrays, time_ns
 from msgs_py.diagnostics import diagnostic_array, diagnostic_status, level_name, status_values
 from msgs_py.topics import (CABLE_SLACK, CABLE_TENSION, DRIVER, MECHANISM, TRACKING, WORKSPACE,
                             monitor_status_name)
@@ -40,6 +42,8 @@ PARAMETERS = ParameterTable("cableloop_monitor", [
           "95 % (tension) of their limit, simulation time", "s", 0.0, 60.0),
     Param("driver_timeout", 0.5, "driver STALE after this long without state, wall clock", "s", 0.0, INF, low_open=True),
     Param("workspace_period", 0.02, "simulation time between workspace checks of the measured pose", "s", 0.0, 10.0),
+    Param("truth_timeout", 0.5, "tracking uses /cableloop/ee_estimate when no /cableloop/ee_position (ground "
+          "truth) has arrived for this long, wall clock", "s", 0.0, INF, low_open=True),
     Param("mechanism_timeout", 5.0, "a node whose mechanism status is this old (wall clock) is forgotten", "s",
           0.0, INF, low_open=True),
 ], relations=(ordered("tracking_warn", "tracking_error", "m"),))
@@ -67,13 +71,15 @@ class MonitorNode(CableloopNode):
         self._last_workspace_ns = -(1 << 62)
         self._workspace_dirty = False  # a goal answer changed what the workspace status says
         self.last_state_ns = -1  # stamp of the latest measured tensions (lock-step waits on it)
+        self._truth_at = -INF  # wall-clock time of the latest ground truth (ee_position)
         T = topics
         # the per-cycle streams as CDR bytes, read by msgs_py.wire (rclpy's own decoding of every
         # message was most of this node's time)
         self._decode_tensions = wire.JointStateDecoder()
         for t, cb, raw in ((T.CABLE_TENSIONS, self._on_tensions, True), (T.EE_POSITION, self._on_position, True),
                            (T.TARGET, self._on_target, True), (T.JOINT_STATES, self._on_joint_states, True),
-                           (T.DIAGNOSTICS, self._on_diagnostics, False), (T.APPLIED_PAYLOAD, self._on_payload, False)):
+                           (T.DIAGNOSTICS, self._on_diagnostics, False), (T.APPLIED_PAYLOAD, self._on_payload, False),
+                           (T.EE_ESTIMATE, self._on_estimate, False)):
             self.subscribe(t, cb, raw=raw)
         self._timer = self.create_timer(1.0 / p["rate"], self._tick, clock=self._steady)
         self.publish_all()
@@ -129,7 +135,16 @@ class MonitorNode(CableloopNode):
             self._last_workspace_ns = stamp  # the statics check costs ~1 ms: not at every sample
             self._workspace_dirty = False
             self._set(WORKSPACE, self.workspace.update(p))
-        self._set(TRACKING, self.tracking.update(measured=p, t=stamp * 1e-9))
+        self._truth_at = time.monotonic()
+        self._set(TRACKING, self.tracking.update(measured=p, t=stamp * 1e-9, source="ee_position"))
+
+    @guarded("input")
+    def _on_estimate(self, msg) -> None:
+        """The estimate stands in for the ground truth only when there is none."""
+        if time.monotonic() - self._truth_at < self.params["truth_timeout"]:
+            return
+        p, _ = pose_with_covariance_arrays(msg, self.mech.dof, frame_ids=None)
+        self._set(TRACKING, self.tracking.update(measured=p, t=time_ns(msg.header.stamp) * 1e-9, source="ee_estimate"))
 
     @guarded("input")
     def _on_target(self, msg) -> None:

@@ -17,7 +17,7 @@ WATCHED = (topics.TARGET, topics.SLIDER_SETPOINTS, topics.TENSION_ESTIMATES, top
            topics.JOINT_STATES, topics.CABLE_TENSIONS, topics.EE_POSITION, topics.MARKERS,
            topics.DIAGNOSTICS, topics.CLOCK, topics.GOAL, topics.GOAL_TWIST, topics.PAYLOAD_WRENCH,
            topics.DISTURBANCE_WRENCH, topics.APPLIED_GOAL, topics.APPLIED_TWIST, topics.APPLIED_PAYLOAD,
-           topics.APPLIED_DISTURBANCE)
+           topics.APPLIED_DISTURBANCE, topics.EE_ESTIMATE)
 
 
 class Probe(Node):

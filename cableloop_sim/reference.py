@@ -62,6 +62,10 @@ class ReferenceGenerator:
         self.payload = np.zeros(mech.dof)
         self._last_eval: tuple | None = None
         self._compensation = compensation
+        #: the outer loop's offset of the commanded pose (m, (dof,)): position set-points are
+        #: those of p + correction (tensions and feed-forward stay those of p), see
+        #: :class:`cableloop_sim.estimation.OuterLoop`
+        self.correction = np.zeros(mech.dof)
         p = mech.home.copy() if start is None else as_batch(start, mech.dof, "start")[0][0]
         self.p, self.v, self.a = p, np.zeros(mech.dof), np.zeros(mech.dof)
         self.t: float | None = None  # time of (p, v, a)
@@ -154,7 +158,8 @@ class ReferenceGenerator:
         teleop are checked), so the families' batch hooks are called directly: this runs every cycle.
         An unchanged state (holding, or the first cycle of a new move, whose quintic starts
         exactly at the present p, v, a) reuses the last evaluation."""
-        key = (self.p.tobytes(), self.v.tobytes(), self.a.tobytes(), self.payload.tobytes(), self.limits.f_min)
+        key = (self.p.tobytes(), self.v.tobytes(), self.a.tobytes(), self.payload.tobytes(), self.limits.f_min,
+               self.correction.tobytes())
         if self._last_eval is not None and self._last_eval[0] == key:
             return replace(self._last_eval[1], time=t)
         sp = self._evaluate(t)
@@ -174,8 +179,15 @@ class ReferenceGenerator:
             feasible = bool(m._motion_feasible(P, V, A, m._forces(self.payload, 1), self.limits.f_min)[0])
         else:
             feasible = bool(m._feasible(P, out, self.limits.f_min)[0])  # the feasibility rule
+        Pc = P
+        if np.any(self.correction):  # the outer loop moves the commanded geometry, not the plan
+            Pc = P + self.correction
+            if m.footprint.contains(Pc)[0]:
+                q, delta, _ = m._ik(Pc)
+            else:
+                Pc = P
         if self._compensation is not None:  # the cables' stretch at their planned tensions
-            q, comp_delta = self._compensation.routed(P, lengths, out[0])
+            q, comp_delta = self._compensation.routed(Pc, lengths if Pc is P else m._ik(Pc)[2], out[0])
             delta = delta if comp_delta is None else comp_delta
         qdot = m._jacobian(P)[0] @ self.v
         empty = np.zeros(0)

@@ -411,6 +411,9 @@ class TrackingCheck:
         self.target: np.ndarray | None = None  # the last pair judged
         self.measured: np.ndarray | None = None
         self.error_m: float | None = None
+        #: what ``measured`` is: ``ee_position`` (ground truth) or ``ee_estimate`` (from the
+        #: encoders and load cells, on a robot without an external measurement)
+        self.source = "ee_position"
         self.hold, self.release = float(hold), float(release)
         self._aligned = TimeAlignedError()
         self._timeless: np.ndarray | None = None
@@ -422,8 +425,12 @@ class TrackingCheck:
         self._error = LatchState(Latch(self.error, self.release * self.error, hold=self.hold, above=True))
         self._t = 0.0
 
-    def update(self, target=None, measured=None, t: float | None = None, target_t: float | None = None) -> Status:
-        """A target (at ``target_t``, else timeless) and/or a measurement (at ``t``)."""
+    def update(self, target=None, measured=None, t: float | None = None, target_t: float | None = None,
+               source: str | None = None) -> Status:
+        """A target (at ``target_t``, else timeless) and/or a measurement (at ``t``; ``source``:
+        what measured it, ``ee_position`` or ``ee_estimate``)."""
+        if measured is not None and source is not None:
+            self.source = source
         if t is not None:
             self._t = float(t)
         judged: list[tuple[float, float, np.ndarray, np.ndarray]] = []
@@ -452,14 +459,13 @@ class TrackingCheck:
             return Status("STALE", "waiting for target and measured position")
         err = self.error_m
         values = {"error_m": round(err, 9), "target": self.target.round(6).tolist(),
-                  "measured": self.measured.round(6).tolist()}
+                  "measured": self.measured.round(6).tolist(), "source": self.source}
+        of = f"tracking error {err * 1e3:.2f} mm ({self.source})"
         if self._error.active:
-            return Status("ERROR", f"tracking error {err * 1e3:.2f} mm (above {self.error * 1e3:.2f} mm "
-                          f"since t={self._error.set_at:.3f} s)", values)
+            return Status("ERROR", f"{of}, above {self.error * 1e3:.2f} mm since t={self._error.set_at:.3f} s", values)
         if self._warn.active:
-            return Status("WARN", f"tracking error {err * 1e3:.2f} mm (above {self.warn * 1e3:.2f} mm "
-                          f"since t={self._warn.set_at:.3f} s)", values)
-        return Status("OK", f"tracking error {err * 1e3:.2f} mm", values)
+            return Status("WARN", f"{of}, above {self.warn * 1e3:.2f} mm since t={self._warn.set_at:.3f} s", values)
+        return Status("OK", of, values)
 
 
 class LivenessCheck:

@@ -14,8 +14,8 @@ from typing import Iterable, NamedTuple, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import (Point, PointStamped, Twist, TwistStamped, Vector3, Wrench,
-                               WrenchStamped)
+from geometry_msgs.msg import (Point, PointStamped, Pose, PoseWithCovariance, PoseWithCovarianceStamped, Twist,
+                               TwistStamped, Vector3, Wrench, WrenchStamped)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
@@ -171,6 +171,34 @@ def point_array(msg: PointStamped, dim: int, frame_ids: Iterable[str] | None = (
         raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: "
                            f"{tuple(frame_ids)}")
     return _xyz("point", msg.point, dim)
+
+
+def pose_with_covariance_stamped(p: object, covariance: object, frame_id: str = "world",
+                                 stamp: Stamp = 0) -> PoseWithCovarianceStamped:
+    """geometry_msgs/PoseWithCovarianceStamped of a 2-D (z = 0) or 3-D position with its (dim, dim)
+    position covariance (m^2) in the x, y[, z] block of the 6x6 row-major covariance. The
+    orientation is the identity and its covariance zero: the end-effector is a point that does
+    not rotate in the model (a planar z likewise)."""
+    position = _from_array("pose.position", p, Point)
+    cov = np.asarray(covariance, dtype=float)
+    dim = finite_vector("pose.position", p).shape[0]
+    if cov.shape != (dim, dim) or not np.all(np.isfinite(cov)):
+        raise MessageError(f"covariance: expected a finite ({dim}, {dim}) matrix, got shape {cov.shape}")
+    full = np.zeros((6, 6))
+    full[:dim, :dim] = cov
+    pose = Pose(position=position)
+    return PoseWithCovarianceStamped(header=header(stamp, frame_id),
+                                     pose=PoseWithCovariance(pose=pose, covariance=full.reshape(-1).tolist()))
+
+
+def pose_with_covariance_arrays(msg: PoseWithCovarianceStamped, dim: int,
+                                frame_ids: Iterable[str] | None = ("world", "")) -> tuple[np.ndarray, np.ndarray]:
+    """(position (dim,), position covariance (dim, dim)) of a PoseWithCovarianceStamped."""
+    if frame_ids is not None and msg.header.frame_id not in tuple(frame_ids):
+        raise MessageError(f"header.frame_id is {msg.header.frame_id!r}; accepted: {tuple(frame_ids)}")
+    p = _xyz("pose.pose.position", msg.pose.pose.position, dim)
+    cov = finite_vector("pose.covariance", msg.pose.covariance, 36).reshape(6, 6)[:dim, :dim]
+    return p, cov
 
 
 def wrench_stamped(f: object, frame_id: str = "world", stamp: Stamp = 0) -> WrenchStamped:

@@ -97,14 +97,19 @@ APPLIED_PAYLOAD = Topic("/cableloop/applied/payload_wrench", _W, RECORD_QOS, "ki
                         "record: each expected payload applied, stamped with its cycle")
 APPLIED_DISTURBANCE = Topic("/cableloop/applied/disturbance_wrench", _W, RECORD_QOS, "driver",
                             "record: each disturbance applied, stamped with the simulation time")
+# Contract section 6: the state estimate from what a robot measures (no ground truth in it).
+EE_ESTIMATE = Topic("/cableloop/ee_estimate", "geometry_msgs/msg/PoseWithCovarianceStamped", STATE_QOS, "kinematics",
+                    "end-effector position from encoders and load cells only (stretch-aware forward kinematics), "
+                    "with its position covariance; orientation identity (not estimated)")
 ROSOUT = Topic("/rosout", "rcl_interfaces/msg/Log", ROSOUT_QOS, "all nodes -> recorder",
                "log messages (recorded, not part of the contract table)")
 
-#: The contract table in its order, the record of applied inputs, then ``/rosout`` (recorded too).
+#: The contract table in its order, the record of applied inputs, the other section-6 topics,
+#: then ``/rosout`` (recorded too).
 ALL_TOPICS: tuple[Topic, ...] = (
     GOAL, GOAL_TWIST, PAYLOAD_WRENCH, TARGET, SLIDER_SETPOINTS, TENSION_ESTIMATES,
     SPRING_ESTIMATES, JOINT_STATES, CABLE_TENSIONS, EE_POSITION, DISTURBANCE_WRENCH, MARKERS,
-    DIAGNOSTICS, CLOCK, APPLIED_GOAL, APPLIED_TWIST, APPLIED_PAYLOAD, APPLIED_DISTURBANCE, ROSOUT,
+    DIAGNOSTICS, CLOCK, APPLIED_GOAL, APPLIED_TWIST, APPLIED_PAYLOAD, APPLIED_DISTURBANCE, EE_ESTIMATE, ROSOUT,
 )
 #: input topic -> the record of what was applied from it
 APPLIED: dict[str, Topic] = {GOAL.name: APPLIED_GOAL, GOAL_TWIST.name: APPLIED_TWIST,

@@ -31,12 +31,14 @@ RECORD = [
     ("/cableloop/applied/payload_wrench", "geometry_msgs/msg/WrenchStamped"),
     ("/cableloop/applied/disturbance_wrench", "geometry_msgs/msg/WrenchStamped"),
 ]
+#: Contract section 6, other topics.
+ADDITIONS = [("/cableloop/ee_estimate", "geometry_msgs/msg/PoseWithCovarianceStamped")]
 COMMANDS = {"/cableloop/goal", "/cableloop/goal_twist", "/cableloop/payload_wrench",
             "/cableloop/slider_setpoints", "/cableloop/disturbance_wrench"}
 
 
 def test_all_topics_is_the_contract_table_in_order_then_the_record_then_rosout():
-    assert [(t.name, t.type) for t in ALL_TOPICS] == CONTRACT_TABLE + RECORD + [
+    assert [(t.name, t.type) for t in ALL_TOPICS] == CONTRACT_TABLE + RECORD + ADDITIONS + [
         ("/rosout", "rcl_interfaces/msg/Log")]
     assert {i: r.name for i, r in T.APPLIED.items()} == {
         "/cableloop/goal": "/cableloop/applied/goal", "/cableloop/goal_twist": "/cableloop/applied/goal_twist",
@@ -44,7 +46,7 @@ def test_all_topics_is_the_contract_table_in_order_then_the_record_then_rosout()
         "/cableloop/disturbance_wrench": "/cableloop/applied/disturbance_wrench"}
 
 
-@pytest.mark.parametrize("name,type_name", CONTRACT_TABLE)
+@pytest.mark.parametrize("name,type_name", CONTRACT_TABLE + ADDITIONS)
 def test_each_topic_loads_the_rclpy_class_of_its_type(name, type_name):
     cls = topic(name).msg_class
     assert type_name_of(cls) == type_name
