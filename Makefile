@@ -28,7 +28,7 @@ demo: $(STAMP)
 # of real-time runs, signals, separate processes and recording at rate, which must not share the
 # CPU with another test.
 SERIAL_TESTS := $(addprefix tests/integration/,test_cli.py test_cli_errors.py test_driver_holds.py test_driver_pacing.py \
-                  test_inputs_recorded.py test_off_the_happy_path.py test_parameters.py \
+                  test_inputs_recorded.py test_monitor_estimate.py test_off_the_happy_path.py test_parameters.py \
                   test_realtime_layout.py test_replay_suite.py test_standalone.py) \
                 $(addprefix tests/bag/,test_crash.py test_recorder.py test_replay.py)
 test: $(STAMP)

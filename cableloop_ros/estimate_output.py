@@ -44,6 +44,8 @@ class EstimateOutput:
         self.unavailable: str | None = None
         self.loop = OuterLoop(self.mech.dof, node.params["outer_loop_gain"], node.params["outer_loop_limit"])
         self.tensions: np.ndarray | None = None
+        self._tensions_ns: int | None = None
+        self._pending: Any = None  # encoder reading waiting for its load cells
         self.last: Any = None  # the latest Estimate
         self.last_ns: int | None = None
         self.count = 0
@@ -82,11 +84,33 @@ class EstimateOutput:
                              f"{p['estimate_rate']:g} Hz; {loop}")
 
     # -- inputs -----------------------------------------------------------------------
+    # The driver publishes the encoders (joint states) and then the load cells of one step with
+    # one stamp: an estimate pairs the two of the same stamp (a moving robot's tensions of the
+    # step before would mis-state the stretch). Sensors that are not synchronised (stamps never
+    # equal) pair each encoder reading with the next load-cell reading.
     def _on_tensions(self, msg) -> None:
         try:
             self.tensions = joint_state_arrays(msg, self.mech.cable_names).effort
         except MessageError:
             self.tensions = None  # the estimate then waits for a valid reading
+            return
+        self._tensions_ns = time_ns(msg.header.stamp)
+        pending, self._pending = self._pending, None
+        if pending is not None and self.tensions is not None and self._tensions_ns >= time_ns(pending.header.stamp):
+            self._estimate(pending)
+
+    def on_joint_states(self, msg) -> None:
+        p = self.node.params
+        if p["estimate_rate"] <= 0:
+            return
+        stamp = time_ns(msg.header.stamp)
+        period = int(round(1e9 / p["estimate_rate"]))
+        if self.last_ns is not None and 0 <= stamp - self.last_ns < period:
+            return
+        if self.tensions is not None and self._tensions_ns == stamp:
+            self._estimate(msg)
+        else:
+            self._pending = msg
 
     def _build(self) -> StateEstimator | None:
         if self.estimator is None and self.unavailable is None:
@@ -98,14 +122,9 @@ class EstimateOutput:
                 self._report_state()
         return self.estimator
 
-    def on_joint_states(self, msg) -> None:
+    def _estimate(self, msg) -> None:
         p = self.node.params
-        if p["estimate_rate"] <= 0 or self.tensions is None:
-            return
         stamp = time_ns(msg.header.stamp)
-        period = int(round(1e9 / p["estimate_rate"]))
-        if self.last_ns is not None and 0 <= stamp - self.last_ns < period:
-            return
         est = self._build()
         if est is None:
             return
