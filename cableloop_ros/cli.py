@@ -244,7 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="the main job: drive the simulated robot through goals, record, summarise")
     add_suite_options(run)
     run.add_argument("--goals", default="circle",
-                     help="circle | square | FILE.csv | none (teleop only) | BAG (replay a run's inputs)")
+                     help="circle | square | calibration (poses with dwells, for cableloop calibrate) | FILE.csv | "
+                          "none (teleop only) | BAG (replay a run's inputs)")
     run.add_argument("--duration", type=positive_seconds, metavar="S",
                      help="simulated seconds, > 0 (default: the goal schedule + 2 s)")
     speed = run.add_mutually_exclusive_group()
@@ -278,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
     import importlib
     import importlib.util
     for module in ("cableloop_ros.config_cli", "cableloop_ros.bag.cli", "cableloop_ros.sim_cli",
-                   "cableloop_ros.analysis_cli", "cableloop_ros.live_view"):
+                   "cableloop_ros.analysis_cli", "cableloop_ros.live_view", "cableloop_ros.calibrate_cli"):
         if importlib.util.find_spec(module) is not None:  # each area adds its own subcommands
             importlib.import_module(module).register_cli(sub)
     return parser

@@ -1,5 +1,6 @@
-"""Goal sources for ``cableloop run``: a circle, a square, a CSV file of timed goals, or none
-(pure teleop). A source is a schedule of (time s, goal) pairs fed to ``/cableloop/goal``."""
+"""Goal sources for ``cableloop run``: a circle, a square, the calibration excitation path
+(:func:`cableloop_sim.calibration.excitation_schedule`: poses over the workspace with dwells, for
+``cableloop calibrate``), a CSV file of timed goals, or none (pure teleop). A source is a schedule of (time s, goal) pairs fed to ``/cableloop/goal``."""
 from __future__ import annotations
 
 import csv
@@ -11,7 +12,7 @@ import numpy as np
 
 from cableloop_sim import InputError, Mechanism
 
-SOURCES = ("circle", "square", "none")
+SOURCES = ("circle", "square", "calibration", "none")
 
 
 def inscribed_size(mech: Mechanism) -> float:
@@ -213,8 +214,11 @@ def make_source(mech: Mechanism, source: str, speed: float):
         return CircleSource(mech, speed)
     if source == "square":
         return ScheduleSource(square(mech, speed))
+    if source == "calibration":
+        from cableloop_sim.calibration import excitation_schedule
+        return ScheduleSource(excitation_schedule(mech, speed))
     if source == "none":
         return ScheduleSource([])
     if source.endswith(".csv") or Path(source).is_file():
         return ScheduleSource(from_csv(mech, source))
-    raise InputError(f"unknown goal source {source!r}: use circle, square, none or a CSV file")
+    raise InputError(f"unknown goal source {source!r}: use circle, square, calibration, none or a CSV file")

@@ -26,9 +26,11 @@ Jacobian by finite differences with its sparsity: a pose only moves its own samp
 minimises the sum of squares; each group's standard deviation is then re-estimated from its
 residuals and the fit repeated, so that the covariance s^2 (J^T J)^-1 (J at the solution, s^2
 the residual variance) gives standard deviations in the units of each parameter. A parameter
-along a direction the Jacobian does not see (normalised singular value below ``1e-7`` of the
-largest, e.g. a rotation of the whole frame about P_o without motion capture) is flagged
-unidentifiable, kept at its nominal value and the fit repeated without it.
+along a direction the Jacobian does not see (normalised singular value below the
+largest times :data:`RANK_TOLERANCE`, e.g. a rotation of the whole frame about P_o without motion capture) is flagged
+unidentifiable, kept at its nominal value and the fit repeated without it; so is one whose
+standard deviation exceeds its a-priori scale (1 mm for a pulley coordinate or radius, 10 % of
+EA, 1 N of preload, 1 N/m of stiffness, 0.1 N of load-cell bias, 0.1 mm of encoder offset).
 
 Only the families whose cables each make one span from the end-effector to a frame pulley are
 covered (the spring-loaded loops of ch. 3-4 and the spools of ch. 5); the 3-loop (two spans
@@ -55,8 +57,11 @@ DEFAULT_STD = {"encoders": 1e-6, "load_cells": 0.05, "mocap": 1e-5}
 #: the smallest standard deviation a group is given (an exact simulated sensor would otherwise
 #: weigh without bound), m or N
 STD_FLOOR = {"encoders": 1e-9, "force_balance": 1e-7, "springs": 1e-7, "mocap": 1e-9}
-#: normalised singular value below which a direction of the Jacobian counts as not seen
-RANK_TOLERANCE = 1e-7
+#: normalised singular value below which a direction of the Jacobian counts as not seen: a
+#: condition number above 1e4 (an exact gauge such as the frame's rotation about P_o without
+#: motion capture shows up at ~1e-5 through the finite-difference Jacobian; the shipped example
+#: with motion capture is at ~1e2)
+RANK_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True)
@@ -159,7 +164,8 @@ class CalibrationResult:
         for g in self.rms_after:
             unit = "N" if g in ("force_balance", "springs") else "m"
             rows.append(f"  {g:14s} {self.rms_before[g]:.4g} -> {self.rms_after[g]:.4g} {unit}")
-        rows.append(f"Jacobian: rank {self.rank} of {len(self.singular_values)}, condition {self.condition:.3g}")
+        rows.append(f"Jacobian of the parameters (poses eliminated): rank {self.rank} of {len(self.parameters)}, "
+                    f"condition {self.condition:.3g} (of the {len(self.singular_values)} identified)")
         if self.unidentifiable:
             rows.append("unidentifiable from these data: " + ", ".join(self.unidentifiable))
         return "\n".join(rows)
@@ -466,7 +472,7 @@ def calibrate(mech: Any, samples: StaticSamples, estimate: Sequence[str] = DEFAU
         model.elastic_lengths = simulated_elastic_lengths(model.robot(model.values(theta)))
         model._cache.clear()
         x = sol.x
-    for _ in range(3):
+    for _ in range(4):
         sol = fit(x)
         for _ in range(2):  # each group's standard deviation from its own residuals, then refit
             theta, P = model.split(sol.x)
@@ -478,14 +484,22 @@ def calibrate(mech: Any, samples: StaticSamples, estimate: Sequence[str] = DEFAU
         n = int((~model.fixed).sum())
         s_vals, null = _identifiability(J, n)
         if not null:
+            # a direction the data see, but less well than the parameter's a-priori scale (1 mm
+            # for a pulley, 10 % of EA, 1 N of preload ...): not identified either
+            cov_x = 2 * sol.cost / max(J.shape[0] - J.shape[1], 1) * np.linalg.pinv(J.T @ J)
+            ratio = np.sqrt(np.clip(np.diag(cov_x)[:n], 0.0, None))  # x is in units of the scales
+            if ratio.size and ratio.max() > 1.0:
+                null = [int(np.argmax(ratio))]
+        if not null:
             break
         free = np.flatnonzero(~model.fixed)
-        worst = [free[i] for i in null]
-        for i in worst:
+        theta, P = model.split(sol.x)
+        for i in (free[j] for j in null):
             model.fixed[i] = True
             unidentifiable.append(model.params[i][0])
-        theta, P = model.split(sol.x)
         x = np.concatenate([theta[~model.fixed], pose_x(P)])
+    else:
+        sol = fit(x)  # at most 4 rounds of flagging: the last mask's fit
     theta, P = model.split(sol.x)
     values = model.values(theta)
     values[model.fixed] = nominal[model.fixed]
@@ -511,7 +525,7 @@ def calibrate(mech: Any, samples: StaticSamples, estimate: Sequence[str] = DEFAU
     smax = s_vals.max() if s_vals.size else 1.0
     return CalibrationResult(mech, params, dev, rms(before), rms(after), before, after, P, cov, s_vals,
                              float(smax / max(s_vals.min(), 1e-300)) if s_vals.size else 1.0,
-                             int(np.sum(s_vals > RANK_TOLERANCE * smax)) + len(unidentifiable), unidentifiable,
+                             int(np.sum(s_vals > RANK_TOLERANCE * smax)), unidentifiable,
                              dict(model.std), len(samples), extra)
 
 
@@ -570,3 +584,29 @@ def samples_from_simulation(sim: Any, poses: Any, settle: float = 2.5, average: 
     d = np.array(rows["d"]) if mech.spring_names else None
     n = max(1, int(round(average / period)))
     return StaticSamples(np.array(rows["q"]), d, np.array(rows["T"]), np.array(rows["p"]), np.full(len(P), n), P.copy())
+
+
+def residual_as_built(model: Any, robot: Any) -> dict[str, Any]:
+    """The as-built description of ``robot`` (a mechanism) relative to ``model`` (the config
+    the controller runs, e.g. a calibrated one): every physical key whose value differs, with
+    ``pulley_offsets`` as the differences of the two robots' offsets. ``cableloop run --mechanism
+    MODEL --as-built FILE`` then simulates ``robot`` under the controller of ``model`` (how the
+    benchmarks check a calibration against the truth)."""
+    from .as_built import as_built_keys, config_differences
+    from .registry import family_class
+    a, b = model.config.to_dict(), robot.config.to_dict()
+    allowed = set(as_built_keys(family_class(model.config.family).full_schema()))
+    out: dict[str, Any] = {"mechanism": model.name}
+    offsets: dict[str, list[float]] = {}
+    for key, _, _ in config_differences(a, b):
+        parts = key.split(".")
+        name = parts[1] if len(parts) > 1 else parts[0]
+        if name == "pulley_offsets" and len(parts) == 3:
+            pa = np.asarray(a["pulleys"]["pulley_offsets"].get(parts[2], [0.0] * model.dof), float)
+            pb = np.asarray(b["pulleys"]["pulley_offsets"].get(parts[2], [0.0] * model.dof), float)
+            offsets[parts[2]] = (pb - pa).tolist()
+        elif name in allowed and name != "pulley_offsets":
+            out[name] = b[parts[0]][name]
+    if offsets:
+        out["pulley_offsets"] = offsets
+    return out
