@@ -7,7 +7,12 @@ commanded before the stretch compensation, and does with ``stretch_compensation:
 both with the static actuator forces as feed-forward, and the model settles for up to SETTLE s.
 Prints median / worst |p_sim - p| in mm.
 
-    .venv/bin/python benchmarks/static_accuracy.py [N] [mechanism ...]
+With ``--as-built FILE`` the simulated robot is that robot as built while the set-points come from
+the controller's model: the nominal mechanism, or ``--model YAML`` (e.g. the output of
+``cableloop calibrate``), so that the figures before and after a calibration are two runs of
+this script.
+
+    .venv/bin/python benchmarks/static_accuracy.py [N] [mechanism ...] [--as-built FILE [--model YAML]]
 """
 from __future__ import annotations
 
@@ -40,8 +45,45 @@ def error(sim: Simulator, p: np.ndarray, q: np.ndarray) -> float:
     return float(np.linalg.norm(sim.state().ee_position - p))
 
 
+def option(argv: list[str], name: str) -> str | None:
+    if name not in argv:
+        return None
+    i = argv.index(name)
+    value = argv[i + 1]
+    del argv[i:i + 2]
+    return value
+
+
+def as_built_main(n: int, as_built: str, model_path: str | None) -> None:
+    from cableloop_sim.as_built import as_built_mechanism, load_as_built
+    ab = load_as_built(as_built)
+    nominal = load_mechanism(ab.mechanism or "planar_symmetric")
+    robot = as_built_mechanism(nominal, ab)
+    model = nominal if model_path is None else load_mechanism(model_path)
+    sim = Simulator(robot)
+    comp = StretchCompensation(model)
+    P = poses(nominal, 3 * n)
+    P = P[model.in_workspace(P)][:n]
+    rigid, compensated = [], []
+    for p in P:
+        st = model.statics(p)
+        for out, q in ((rigid, model.inverse_kinematics(p).actuators), (compensated, comp.actuator_positions(p, st.tensions))):
+            sim.set_configuration(p)
+            sim.command(q, effort=st.actuator_forces)
+            sim.settle(max_time=SETTLE, velocity=1e-7)
+            out.append(np.linalg.norm(sim.state().ee_position - p))
+    r, c = 1e3 * np.array(rigid), 1e3 * np.array(compensated)
+    print(f"robot {as_built} ({nominal.name} as built), controller's model {model_path or nominal.name}: "
+          f"{len(P)} random feasible poses, settle <= {SETTLE} s (mm: median / worst)")
+    print(f"rigid IK {np.median(r):8.4f} / {r.max():8.4f}   compensated {np.median(c):8.5f} / {c.max():8.5f}")
+
+
 def main(argv: list[str]) -> None:
+    argv = list(argv)
+    as_built, model = option(argv, "--as-built"), option(argv, "--model")
     n = int(argv[0]) if argv and argv[0].isdigit() else 10
+    if as_built is not None:
+        return as_built_main(n, as_built, model)
     names = [a for a in argv if not a.isdigit()] or DEFAULT
     print(f"static end-effector error, {n} random feasible poses, settle <= {SETTLE} s (mm: median / worst)")
     for name in names:
