@@ -10,7 +10,9 @@ stamps) and, with ``outer_loop`` on, feeds the correction to the reference gener
 """
 from __future__ import annotations
 
-from typing import Any, Mapping
+import functools
+import traceback
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -31,6 +33,20 @@ PARAMETERS = [
     Param("outer_loop_limit", 0.005, "largest correction of the commanded position", "m", 0.0, 0.1),
 ]
 NAMES = tuple(p.name for p in PARAMETERS)
+
+
+def _kept_alive(callback: Callable[..., Any]) -> Callable[..., Any]:
+    """No exception of the estimate escapes into the node's executor: a bug is the node's
+    ``internal`` ERROR (as ``guarded`` does for the node's own callbacks), the node runs on."""
+    @functools.wraps(callback)
+    def wrapper(self: "EstimateOutput", *args: Any) -> Any:
+        try:
+            return callback(self, *args)
+        except Exception as exc:  # noqa: BLE001 - a bug: loud, but the set-points keep coming
+            self.node.internal_error(f"estimate: {callback.__name__} failed: {type(exc).__name__}: {exc}",
+                                     traceback.format_exc())
+            return None
+    return wrapper
 
 
 class EstimateOutput:
@@ -88,6 +104,7 @@ class EstimateOutput:
     # one stamp: an estimate pairs the two of the same stamp (a moving robot's tensions of the
     # step before would mis-state the stretch). Sensors that are not synchronised (stamps never
     # equal) pair each encoder reading with the next load-cell reading.
+    @_kept_alive
     def _on_tensions(self, msg) -> None:
         try:
             self.tensions = joint_state_arrays(msg, self.mech.cable_names).effort
@@ -99,6 +116,7 @@ class EstimateOutput:
         if pending is not None and self.tensions is not None and self._tensions_ns >= time_ns(pending.header.stamp):
             self._estimate(pending)
 
+    @_kept_alive
     def on_joint_states(self, msg) -> None:
         p = self.node.params
         if p["estimate_rate"] <= 0:

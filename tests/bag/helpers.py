@@ -29,6 +29,8 @@ def sample(topic: str, i: int):
     if topic in (T.TENSION_ESTIMATES.name, T.CABLE_TENSIONS.name):
         return C.joint_state(["a1", "b1", "a2", "b2"], position=[0.5, 0.6, 0.7, 0.8 + i],
                              effort=[10.0, 20.0 + i, 30.0, 40.0], stamp=stamp)
+    if topic == T.EE_ESTIMATE.name:
+        return C.pose_with_covariance_stamped([0.01 * i, 0.02], [[1e-12 * (1 + i), 1e-13], [1e-13, 2e-12]], "world", stamp)
     if topic == T.SPRING_ESTIMATES.name:
         return C.joint_state(["s1", "s2"][: 1 + i % 2], position=[0.001 * i][: 1] * (1 + i % 2),
                              effort=[5.0 * i] * (1 + i % 2), stamp=stamp)

@@ -136,7 +136,7 @@ def test_the_excitation_path_dwells_at_feasible_poses_spread_over_the_workspace(
     P = excitation_poses(mech)
     assert len(P) == 25 and np.all(mech.in_workspace(P))
     r = np.linalg.norm(P, axis=1)
-    assert r.max() > 0.15 and len(np.unique(np.round(np.arctan2(P[1:, 1], P[1:, 0]), 3))) == 24
+    assert r.max() > 0.15 and len(np.unique(np.round(np.arctan2(P[1:, 1], P[1:, 0]), 3))) == 16  # rings turned half a step
     sched = excitation_schedule(mech, 0.12, dwell=2.5)
     times = np.array([t for t, _ in sched])
     assert np.all(np.diff(times) > 2.5) and np.allclose(sched[-1][1], mech.home)
