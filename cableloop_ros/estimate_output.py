@@ -62,6 +62,7 @@ class EstimateOutput:
         self.tensions: np.ndarray | None = None
         self._tensions_ns: int | None = None
         self._pending: Any = None  # encoder reading waiting for its load cells
+        self._decode = wire.JointStateDecoder()
         self.last: Any = None  # the latest Estimate
         self.last_ns: int | None = None
         self.count = 0
@@ -121,10 +122,13 @@ class EstimateOutput:
         p = self.node.params
         if p["estimate_rate"] <= 0:
             return
-        stamp = time_ns(msg.header.stamp)
+        raw = isinstance(msg, bytes)  # the node subscribes to joint states as CDR bytes
+        stamp = wire.stamp_ns_of(msg) if raw else time_ns(msg.header.stamp)
         period = int(round(1e9 / p["estimate_rate"]))
         if self.last_ns is not None and 0 <= stamp - self.last_ns < period:
             return
+        if raw:
+            msg = self._decode(msg)  # only the readings an estimate uses
         if self.tensions is not None and self._tensions_ns == stamp:
             self._estimate(msg)
         else:

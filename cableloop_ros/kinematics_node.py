@@ -87,7 +87,7 @@ class KinematicsNode(CableloopNode):
         elif p["cycle_source"] == "state":
             # Timers on simulation time fire irregularly when /clock jumps (and /clock is best
             # effort); the driver's reliable state stream keeps the cycles on its time grid.
-            self.subscribe(T.JOINT_STATES, self._on_state, raw=True)  # only its stamp is read
+            self.subscribe(T.JOINT_STATES, self._on_state, raw=True)  # its stamp (and the estimate's encoders when due)
         else:
             self.subscribe(T.JOINT_STATES, lambda data: self.estimation.on_joint_states(data), raw=True)
         self.last_setpoint = None
