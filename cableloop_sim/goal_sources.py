@@ -15,7 +15,7 @@ import numpy as np
 from .errors import InputError
 from .mechanism import Mechanism
 
-SOURCES = ("circle", "square", "none")
+SOURCES = ("circle", "square", "calibration", "none")
 
 
 def inscribed_size(mech: Mechanism) -> float:

@@ -39,12 +39,14 @@ STANDARD_INPUTS = [
     ("/cableloop/applied/cmd_vel", "geometry_msgs/msg/TwistStamped"),
     ("/cableloop/applied/path", "nav_msgs/msg/Path"),
 ]
+#: Contract section 6, other topics.
+ADDITIONS = [("/cableloop/ee_estimate", "geometry_msgs/msg/PoseWithCovarianceStamped")]
 COMMANDS = {"/cableloop/goal", "/cableloop/goal_twist", "/cableloop/payload_wrench",
             "/cableloop/slider_setpoints", "/cableloop/disturbance_wrench"}
 
 
 def test_all_topics_is_the_contract_table_in_order_then_the_record_then_rosout():
-    assert [(t.name, t.type) for t in ALL_TOPICS] == CONTRACT_TABLE + RECORD + STANDARD_INPUTS + [
+    assert [(t.name, t.type) for t in ALL_TOPICS] == CONTRACT_TABLE + RECORD + STANDARD_INPUTS + ADDITIONS + [
         ("/rosout", "rcl_interfaces/msg/Log")]
     assert {i: r.name for i, r in T.APPLIED.items()} == {
         "/cableloop/goal": "/cableloop/applied/goal", "/cableloop/goal_twist": "/cableloop/applied/goal_twist",
@@ -53,7 +55,7 @@ def test_all_topics_is_the_contract_table_in_order_then_the_record_then_rosout()
         "/cableloop/cmd_vel": "/cableloop/applied/cmd_vel", "/cableloop/path": "/cableloop/applied/path"}
 
 
-@pytest.mark.parametrize("name,type_name", CONTRACT_TABLE)
+@pytest.mark.parametrize("name,type_name", CONTRACT_TABLE + ADDITIONS)
 def test_each_topic_loads_the_rclpy_class_of_its_type(name, type_name):
     cls = topic(name).msg_class
     assert type_name_of(cls) == type_name
