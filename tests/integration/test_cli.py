@@ -145,7 +145,11 @@ def test_teleop_in_a_terminal_publishes_twists_from_keys(cableloop_suite_factory
         read_for(0.5)
         start = h.target().copy()
         os.write(master, b"d")  # +x
-        read_for(1.5)
+        # 20 mm at 0.04 m/s is 0.5 s of simulation; on a host that cannot keep real time the
+        # driver holds its clock for the controller (max_setpoint_lag), so wait in simulated time
+        end = time.monotonic() + 15.0
+        while h.target()[0] - start[0] <= 0.025 and time.monotonic() < end:
+            read_for(0.1)
         moved = h.target().copy()
         os.write(master, b" ")  # stop
         read_for(0.8)

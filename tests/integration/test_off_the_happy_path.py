@@ -223,7 +223,10 @@ def test_over_tension_is_a_warning_naming_the_cable_and_its_value(cableloop_suit
 def test_in_real_time_statuses_are_published_per_change_not_per_tick(cableloop_suite_factory):
     """On main a push made the real-time driver publish ``input: ERROR`` ~250 times a second and
     keep it after the robot recovered."""
-    h = cableloop_suite_factory(mechanism="planar_symmetric", mode="realtime")
+    # at half real time, so that a 2-core host keeps the pace and every status can end OK (at 1x
+    # the in-process suite runs at 0.7-0.9x there, and the monitor's driver status rightly WARNs)
+    h = cableloop_suite_factory(mechanism="planar_symmetric", mode="realtime",
+                                parameters={"driver": {"real_time_factor": 0.5}})
     h.wait_until(lambda: h.status("driver") is not None and h.status("driver")[0] == "OK", 10.0)
     counts = {"driver": 0, "monitor": 0}
     changes = {"monitor": 0}

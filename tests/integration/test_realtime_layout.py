@@ -47,15 +47,17 @@ def _slow(driver, seconds: float):
 
 
 def test_a_slowed_real_time_driver_warns_with_its_achieved_factor_and_clears():
-    handle = start_suite(mode="realtime")
+    # a target of 0.5x, which a 2-core host keeps (at 1x the in-process suite runs at 0.7-0.9x
+    # there, and the monitor rightly WARNs before anything is slowed)
+    handle = start_suite(mode="realtime", parameters={"driver": {"real_time_factor": 0.5}})
     try:
         drv = handle.suite["driver"]
         handle.wait_for_status("driver", "OK", timeout=10)
-        step, slowed = _slow(drv, 0.010)  # 10 ms per 4 ms of simulation: about 0.3x
+        step, slowed = _slow(drv, 0.020)  # 20 ms per 4 ms of simulation: 0.2x, under 0.9 x 0.5
         drv._step = slowed
         level, message = handle.wait_for_status("driver", "WARN", timeout=15)
         achieved = float(re.search(r"runs at ([0-9.]+)x real time", message).group(1))
-        assert achieved < 0.9, message
+        assert achieved < 0.9 * 0.5 and "(target 0.5x)" in message, message
         drv._step = step
         handle.wait_for_status("driver", "OK", timeout=15)
     finally:
