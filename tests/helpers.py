@@ -32,3 +32,16 @@ def all_finite(msg) -> bool:
 
 def stamp_ns(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def unavailable(reason: str) -> None:
+    """A test's prerequisite (a browser, a package index) is missing from this machine: a
+    failure naming it, so that a test never passes by not running; a skip only when the user
+    asked for one with CABLELOOP_ALLOW_SKIP=1."""
+    import os
+
+    import pytest
+
+    if os.environ.get("CABLELOOP_ALLOW_SKIP") == "1":
+        pytest.skip(reason)
+    pytest.fail(f"{reason} (set CABLELOOP_ALLOW_SKIP=1 to skip this test instead)")

@@ -21,6 +21,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from helpers import unavailable
 
 ROOT = Path(__file__).resolve().parents[2]
 CONSTRAINTS = ROOT / "constraints.txt"
@@ -58,7 +59,7 @@ def wheel(tmp_path_factory) -> tuple[Path, str]:
     built = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", out, src])
     log = built.stdout + built.stderr
     if built.returncode != 0 and "No matching distribution found for setuptools" in log:
-        pytest.skip("cannot build the wheel here: no setuptools>=77 for the isolated build (no package index)")
+        unavailable("cannot build the wheel here: no setuptools>=77 for the isolated build (no package index)")
     assert built.returncode == 0, log[-3000:]
     (path,) = out.glob("cableloop-*.whl")
     return path, log

@@ -14,6 +14,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from helpers import unavailable
 
 #: Runs in the page once it has loaded: scrolls every image into view (the report's images are
 #: lazy, as a reader scrolling would load them), waits for each to load or fail, then writes what
@@ -62,7 +63,7 @@ def chromium() -> str:
     if found is None:
         reason = _install_chromium()
         if reason is not None:
-            pytest.skip(reason)
+            unavailable(reason)
         found = shutil.which("chromium")
     assert found, "apt-get installed chromium but it is not on PATH"
     return found
