@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from cableloop_sim import Mechanism
-from cableloop_sim.supervision import SlackRule, SlackTracker, TimeAlignedError
+from cableloop_sim.supervision import SlackRule, SlackTracker, TrackingStats
 
 #: Severity of each level for "worst" and ``--fail-on`` (STALE counts as an ERROR once the
 #: status has been fresh: a driver that stops mid-run is a failure; STALE at start-up is not).
@@ -103,8 +103,7 @@ class RunStats:
         self.target, self.measured = Series(figure_points), Series(figure_points)
         self.tensions = Series(figure_points)
         self.statuses: dict[str, StatusHistory] = {}
-        self._aligned = TimeAlignedError()  # the monitor's pairing of target and measurement
-        self._sq, self._n, self._max, self._final = 0.0, 0, 0.0, 0.0
+        self.tracking = TrackingStats()  # the monitor's pairing of target and measurement
         self.t_min, self.t_max = math.inf, -math.inf
 
     def _time(self, t: float) -> None:
@@ -113,16 +112,12 @@ class RunStats:
     def on_target(self, t: float, p: np.ndarray) -> None:
         self._time(t)
         self.target.add(t, p)
-        self._errors(self._aligned.target(t, p))
+        self.tracking.target(t, p)
 
     def on_measured(self, t: float, p: np.ndarray) -> None:
         self._time(t)
         self.measured.add(t, p)
-        self._errors(self._aligned.measured(t, p))
-
-    def _errors(self, judged: list[tuple[float, float, np.ndarray, np.ndarray]]) -> None:
-        for _, e, _, _ in judged:
-            self._sq, self._n, self._max, self._final = self._sq + e * e, self._n + 1, max(self._max, e), e
+        self.tracking.measured(t, p)
 
     def on_tensions(self, t: float, tensions: np.ndarray) -> None:
         self._time(t)
@@ -134,14 +129,13 @@ class RunStats:
 
     def flush(self) -> None:
         """Judge the measurements that came after the last target against it."""
-        self._errors(self._aligned.flush())
+        self.tracking.flush()
 
     def summary(self) -> "Summary":
         self.flush()
-        rms = math.sqrt(self._sq / self._n) if self._n else 0.0
         low = self.slack.lowest
         duration = self.t_max - self.t_min if self.t_max > self.t_min else 0.0
-        return Summary(duration, rms, self._max, self._final, float("nan") if low is None else low[1],
+        return Summary(duration, self.tracking.rms, self.tracking.max, self.tracking.final, float("nan") if low is None else low[1],
                        "-" if low is None else low[0], list(self.slack.events), self.rule,
                        self.slack.longest_short_dip, {n: copy.copy(h) for n, h in sorted(self.statuses.items())})
 

@@ -25,7 +25,6 @@ home and carry on, which is no longer the trajectory asked for.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,7 +35,7 @@ from .errors import NotApplicableError, SolverError
 from .mechanism import Mechanism
 from .reference import ReferenceGenerator
 from .sensors import Sensors
-from .supervision import SlackEvent, SlackRule, SlackTracker
+from .supervision import SlackEvent, SlackRule, SlackTracker, TrackingStats
 from .trajectory import Limits
 
 #: The suite's defaults (config/params/suite.yaml): kinematics rate, driver publish rate (Hz),
@@ -70,41 +69,6 @@ class LoopResult:
         return bool(self.slack_events)
 
 
-class _Tracking:
-    """The run summary's tracking error (``cableloop_ros.summary.RunStats``): a measurement is
-    judged against the target of its time once that target exists (linear between the two latest
-    targets), measurements before the first target are not judged, and those after the last one
-    are judged against it at the end."""
-
-    def __init__(self) -> None:
-        self.targets: list[tuple[float, np.ndarray]] = []
-        self.waiting: list[tuple[float, np.ndarray]] = []
-        self.sq, self.n, self.max, self.final = 0.0, 0, 0.0, 0.0
-
-    def target(self, t: float, p: np.ndarray) -> None:
-        self.targets = (self.targets + [(t, p)])[-2:]
-        while self.waiting and self.waiting[0][0] <= t:
-            self._judge(*self.waiting.pop(0))
-
-    def measured(self, t: float, p: np.ndarray) -> None:
-        if not self.targets:
-            return
-        if t > self.targets[-1][0]:
-            self.waiting.append((t, p))
-        else:
-            self._judge(t, p)
-
-    def _judge(self, t: float, p: np.ndarray) -> None:
-        (t0, p0), (t1, p1) = self.targets[0], self.targets[-1]
-        target = p1 if t1 <= t0 or t >= t1 else p0 + (p1 - p0) * (t - t0) / (t1 - t0)
-        e = float(np.linalg.norm(target - p))
-        self.sq, self.n, self.max, self.final = self.sq + e * e, self.n + 1, max(self.max, e), e
-
-    def flush(self) -> None:
-        while self.waiting:
-            self._judge(*self.waiting.pop(0))
-
-
 def run_closed_loop(model: Mechanism, robot: Mechanism | None, source: Any, duration: float, *,
                     rate: float = RATE, publish_rate: float = PUBLISH_RATE,
                     limits: Limits | None = None, compensation: bool = True,
@@ -130,7 +94,7 @@ def run_closed_loop(model: Mechanism, robot: Mechanism | None, source: Any, dura
     steps = max(1, int(round(1.0 / (publish_rate * sim.timestep))))
     chunks = max(1, int(round((1.0 / rate) / (steps * sim.timestep))))
     period = 1.0 / rate
-    tracking, slack = _Tracking(), SlackTracker(model.cable_names, rule)
+    tracking, slack = TrackingStats(), SlackTracker(model.cable_names, rule)
     rec: dict[str, list] = {"target_t": [], "target": [], "measured_t": [], "measured": [], "tensions": []}
 
     def read() -> float:
@@ -178,7 +142,7 @@ def run_closed_loop(model: Mechanism, robot: Mechanism | None, source: Any, dura
     tracking.flush()
     low = slack.lowest
     series = {k: np.asarray(v, dtype=float) for k, v in rec.items()} if record else {}
-    return LoopResult(t, math.sqrt(tracking.sq / tracking.n) if tracking.n else 0.0, tracking.max, tracking.final,
+    return LoopResult(t, tracking.rms, tracking.max, tracking.final,
                       float("nan") if low is None else float(low[1]), "-" if low is None else low[0],
                       list(slack.events), diverged, cycles, series)
 

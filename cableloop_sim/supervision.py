@@ -4,6 +4,7 @@ runs the same mechanism. Each check turns measurements into a :class:`Status` (l
 the monitor node only converts them to ``diagnostic_msgs`` and publishes."""
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -397,6 +398,34 @@ class TimeAlignedError:
         else:
             target = p0 + (p1 - p0) * (t - t0) / (t1 - t0)
         return t, float(np.linalg.norm(target - p)), target, p
+
+
+class TrackingStats:
+    """The tracking error of a whole run (rms, max, final), each measurement judged by
+    :class:`TimeAlignedError`: the run summary and the ROS-free closed loop accumulate the
+    same pairs the monitor judges."""
+
+    def __init__(self) -> None:
+        self.aligned = TimeAlignedError()
+        self.sq, self.n, self.max, self.final = 0.0, 0, 0.0, 0.0
+
+    def _add(self, judged: list[tuple[float, float, np.ndarray, np.ndarray]]) -> None:
+        for _, e, _, _ in judged:
+            self.sq, self.n, self.max, self.final = self.sq + e * e, self.n + 1, max(self.max, e), e
+
+    def target(self, t: float, p) -> None:
+        self._add(self.aligned.target(t, p))
+
+    def measured(self, t: float, p) -> None:
+        self._add(self.aligned.measured(t, p))
+
+    def flush(self) -> None:
+        """Judge the measurements after the last target against it (the end of a run)."""
+        self._add(self.aligned.flush())
+
+    @property
+    def rms(self) -> float:
+        return math.sqrt(self.sq / self.n) if self.n else 0.0
 
 
 class TrackingCheck:
