@@ -29,7 +29,8 @@ import numpy as np
 
 from ._arrays import as_batch
 from .mechanism import Mechanism
-from .trajectory import MARGIN, Limits, Move, Rejection, _basis, _fmt, _model_ok, _path_verdict, _rejection, _why_not, explain
+from .trajectory import (MARGIN, Limits, Move, Rejection, _basis, _fmt, _path_verdict, _rejection, _why_not, explain,
+                         first_admissible_samples)
 
 #: Candidate durations of a free segment, in units of its lower bound: 12 per octave up to 256x.
 GRID = np.geomspace(1.0, 256.0, 97)
@@ -114,23 +115,10 @@ def _caps(start, limits: Limits) -> tuple[float, float]:
 
 
 def _first_admissible(mech, start, end, Ts: np.ndarray, tau, f, limits: Limits, chunk: int = 12) -> int | None:
-    """Index of the first duration of Ts whose segment is admissible, or None; the kinematic
-    limits are checked for all at once, the model (costly) on the first within them, then in chunks."""
+    """Index of the first duration of Ts whose segment is admissible, or None (the planner's
+    search, :func:`.trajectory.first_admissible_samples`)."""
     P, V, A = _samples(start, end, Ts, tau)
-    _, s, d = P.shape
-    v_cap, a_cap = _caps(start, limits)
-    ok = np.einsum("ksd,ksd->ks", V, V).max(axis=1) <= v_cap**2
-    ok &= np.einsum("ksd,ksd->ks", A, A).max(axis=1) <= a_cap**2
-    cand = np.flatnonzero(ok)
-    for lo, hi in [(0, 1)] + [(j, j + chunk) for j in range(1, len(cand), chunk)]:
-        sel = cand[lo:hi]
-        if sel.size == 0:
-            break
-        good = _model_ok(mech, P[sel].reshape(-1, d), V[sel].reshape(-1, d), A[sel].reshape(-1, d), f, limits)
-        good = good.reshape(len(sel), s).all(axis=1)
-        if good.any():
-            return int(sel[int(np.argmax(good))])
-    return None
+    return first_admissible_samples(mech, P, V, A, start[1], start[2], f, limits, chunk)
 
 
 def _lower_bound(start, end, limits: Limits) -> float:

@@ -238,9 +238,17 @@ def _why_not(mech, p0, v0, a0, goal, limits: Limits, f) -> Rejection:
 
 def _first_admissible(mech, p0, v0, a0, goal, Ts: np.ndarray, tau, f, limits, chunk: int = 12) -> int | None:
     """Index of the first of the ascending durations Ts whose path is admissible (limits,
-    footprint, workspace, taut cables), or None. The kinematic limits are checked for all at
-    once; the model, which costs far more, on the first candidate within them, then in chunks."""
+    footprint, workspace, taut cables), or None."""
     P, V, A = _samples_batch(p0, v0, a0, goal, np.asarray(Ts, float), tau)  # (k, s, dof)
+    return first_admissible_samples(mech, P, V, A, v0, a0, f, limits, chunk)
+
+
+def first_admissible_samples(mech, P: np.ndarray, V: np.ndarray, A: np.ndarray, v0, a0, f, limits: Limits,
+                             chunk: int = 12) -> int | None:
+    """Index of the first of k candidate paths, sampled as (k, s, dof) arrays P, V, A and
+    starting at velocity v0 and acceleration a0, that is admissible, or None. The kinematic
+    limits are checked for all at once; the model, which costs far more, on the first candidate
+    within them, then in chunks (moves here, path segments in :mod:`.path_timing`)."""
     _, s, d = P.shape
     # the limits are strict (checked on samples, so with a margin for the peaks between them);
     # only a state already beyond them (limits changed) is tolerated as it is
