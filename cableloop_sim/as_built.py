@@ -37,10 +37,9 @@ import copy
 import difflib
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Mapping
 
-from .config import ALIASES, COMMON_SCHEMA, CONFIG_DIR, MechanismConfig, parse_yaml, validate
+from .config import ALIASES, COMMON_SCHEMA, CONFIG_DIR, MechanismConfig, read_yaml_file, validate
 from .errors import ConfigError
 from .pulleys import PULLEY_SCHEMA
 
@@ -109,17 +108,7 @@ def parse_as_built(data: Any, source: str = "<as-built>", text: str = "") -> AsB
 
 def load_as_built(path: str | os.PathLike[str]) -> AsBuilt:
     """Read an as-built file (see the module docstring)."""
-    p = Path(path)
-    if not p.is_file():
-        raise AsBuiltError(f"as-built file {os.fspath(path)!r} does not exist")
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise AsBuiltError(f"{p}: cannot be read ({exc.strerror})") from exc
-    try:
-        data = parse_yaml(text, str(p))
-    except ConfigError as exc:
-        raise AsBuiltError(str(exc)) from exc
+    p, text, data = read_yaml_file(path, "as-built file", AsBuiltError)
     return parse_as_built(data, str(p), text)
 
 

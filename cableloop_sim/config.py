@@ -191,6 +191,22 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
+def read_yaml_file(path: Any, what: str, error: type[ConfigError] = ConfigError) -> tuple[Path, str, Any]:
+    """Read the YAML file ``path`` (an as-built file, a campaign spec, ...): its path, text and
+    parsed data; a missing, unreadable or malformed file is one ``error`` naming it as ``what``."""
+    p = Path(path)
+    if not p.is_file():
+        raise error(f"{what} {os.fspath(path)!r} does not exist")
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise error(f"{p}: cannot be read ({exc.strerror})") from exc
+    try:
+        return p, text, parse_yaml(text, str(p))
+    except ConfigError as exc:
+        raise error(str(exc)) from exc
+
+
 def parse_yaml(text: str, source: str) -> Any:
     try:
         return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..config import parse_yaml
+from ..config import read_yaml_file
 from ..errors import ConfigError
 
 DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("mean", "low", "high", "half_width"), "fixed": ("value",)}
@@ -328,15 +328,5 @@ def parse_spec(data: Any, source: str = "<spec>", text: str = "", base_dir: str 
 
 def load_spec(path: str | os.PathLike[str]) -> CampaignSpec:
     """Read and check a campaign spec file."""
-    p = Path(path)
-    if not p.is_file():
-        raise SpecError(f"campaign spec {os.fspath(path)!r} does not exist")
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise SpecError(f"{p}: cannot be read ({exc.strerror})") from exc
-    try:
-        data = parse_yaml(text, str(p))
-    except ConfigError as exc:
-        raise SpecError(str(exc)) from exc
+    p, text, data = read_yaml_file(path, "campaign spec", SpecError)
     return parse_spec(data, str(p), text, p.parent)
