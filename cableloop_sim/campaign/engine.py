@@ -41,7 +41,7 @@ class Engine:
 
     def describe(self) -> str:
         if self.serial:
-            return "in this process (serial)"
+            return "this process (serial)"
         if self.scheduler:
             n = len(self.client.nthreads()) if self.client else "?"
             return f"Dask cluster {self.scheduler} ({n} workers)"

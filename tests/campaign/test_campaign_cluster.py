@@ -91,7 +91,7 @@ def cluster(tmp_path):
 def test_a_local_cluster_of_two_workers_gives_the_serial_results(tmp_path, serial):
     spec = write_spec(tmp_path, MIXED)
     run = run_campaign(spec, tmp_path / "out", workers=2, progress=None, figures=False)
-    assert run.engine == "Dask LocalCluster of 2 worker processes" and run.computed == run.reused + run.computed
+    assert run.engine == "Dask LocalCluster of 2 worker processes" and run.reused == 0
     assert_same_results(serial, run.out)
 
 
